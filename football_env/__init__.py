@@ -1,0 +1,1 @@
+"""football_env package."""
