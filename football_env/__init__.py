@@ -1,1 +1,46 @@
-"""football_env package."""
+"""humanoid-football: the 2v2 simulated humanoid football of Liu et al. (2021).
+
+``football_env.parallel_env(**kwargs)`` gives the PettingZoo ``ParallelEnv``,
+``football_env.env(**kwargs)`` its AEC form, and importing the package
+registers the Gymnasium single-agent view ``HumanoidFootball-v0``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# Headless machines: render offscreen with OSMesa unless the user chose a backend.
+if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                              or os.environ.get("WAYLAND_DISPLAY")):
+    os.environ.setdefault("MUJOCO_GL", "osmesa")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+import gymnasium as gym  # noqa: E402
+
+from football_env.parallel_env import FootballParallelEnv  # noqa: E402
+from football_env.single_agent import FootballSingleAgentEnv  # noqa: E402
+
+__all__ = ["FootballParallelEnv", "FootballSingleAgentEnv", "parallel_env", "env"]
+
+
+def parallel_env(**kwargs) -> FootballParallelEnv:
+    """PettingZoo ParallelEnv; keywords as ``FootballParallelEnv``."""
+    return FootballParallelEnv(**kwargs)
+
+
+def env(**kwargs):
+    """PettingZoo AEC env (``parallel_to_aec`` of ``parallel_env``), with order enforcing."""
+    from pettingzoo.utils import wrappers
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    aec = parallel_to_aec(parallel_env(**kwargs))
+    return wrappers.OrderEnforcingWrapper(aec)
+
+
+if "HumanoidFootball-v0" not in gym.registry:
+    gym.register(
+        id="HumanoidFootball-v0",
+        entry_point="football_env.single_agent:FootballSingleAgentEnv",
+        disable_env_checker=False,
+    )

@@ -1,0 +1,233 @@
+"""The rules of the game on top of the scene: kick-off, goals, restarts, time.
+
+Paper, Section 2 "Environment Dynamics": players and ball start uniformly in a
+central region with random headings; a ball through a goal scores for the
+other team, after which everything restarts with the same initialization and
+play continues (unless ``terminate_on_goal``); the ball bounces off the touch
+and goal lines (the ball-only field box), players may cross them up to the
+hoardings. The pitch size is sampled per episode so that the area per player is
+uniform in [100, 350] m^2 at dm_control's 4:3 aspect ratio (both extents stay
+inside dm_control's MINI_FOOTBALL ranges).
+
+This class is the engine shared by the PettingZoo and Gymnasium APIs; its
+methods work on arrays indexed by player (home players first).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from football_env import constants
+from football_env.events import ContactTracker
+from football_env.observations import ObservationBuilder
+from football_env.rewards import RewardChannels
+from football_env.scene import PitchGeometry, Scene, half_size_from_area
+
+#: A spawner places the ball and players for a kick-off: ``spawner(game, rng)``.
+Spawner = Callable[["FootballGame", np.random.Generator], None]
+
+_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+             mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+
+
+def uniform_spawn(game: FootballGame, rng: np.random.Generator) -> None:
+    """dm_control's ``UniformInitializer``: ball and players uniform in the central
+    ``SPAWN_RATIO`` of the arena, random headings, retried until no two entities touch."""
+    scene = game.scene
+    spawn = np.array([scene.pitch.half_length, scene.pitch.half_width]) * constants.SPAWN_RATIO
+    for _ in range(constants.MAX_SPAWN_RETRIES + 1):
+        x, y = rng.uniform(-spawn, spawn)
+        scene.place_ball((x, y, constants.INIT_BALL_Z))
+        for i in range(scene.num_players):
+            x, y = rng.uniform(-spawn, spawn)
+            scene.place_walker(i, x, y, rng.uniform(-np.pi, np.pi))
+        mujoco.mj_forward(scene.model, scene.data)
+        if not scene.entities_overlap():
+            return
+    raise RuntimeError(f"uniform_spawn: no overlap-free kick-off in {constants.MAX_SPAWN_RETRIES} tries")
+
+
+@dataclass
+class StepOutcome:
+    """What one control step produced (arrays indexed by player)."""
+
+    goal: int  # +1 home scored, -1 away scored, 0 none
+    scorer: int  # last toucher before the goal, -1 if none or no goal
+    channels: dict[str, np.ndarray]
+    touch: np.ndarray
+    fallen: np.ndarray
+    unstable: bool
+    terminated: bool
+    truncated: bool
+
+
+class FootballGame:
+    """One football match simulation.
+
+    Args:
+      team_size: players per team (1 to 11).
+      walker: "humanoid" (56-DoF CMU humanoid) or "boxhead" (dm_control BoxHead).
+      walker_version: "2020" (V2020 gains and force limits) or "2019".
+      time_limit: episode length in seconds (truncation).
+      terminate_on_goal: end the episode at the first goal instead of restarting play.
+      physics_timestep, control_timestep: seconds (control must be a multiple).
+      pitch_half_size: fixed arena half extents ``(length, width)``; ``None`` samples per episode.
+      spawner: kick-off placement (default ``uniform_spawn``).
+    """
+
+    def __init__(
+        self,
+        team_size: int = 2,
+        walker: str = "humanoid",
+        walker_version: str = "2020",
+        time_limit: float = constants.TRAINING_TIME_LIMIT,
+        terminate_on_goal: bool = False,
+        physics_timestep: float = constants.PHYSICS_TIMESTEP,
+        control_timestep: float = constants.CONTROL_TIMESTEP,
+        pitch_half_size: tuple[float, float] | None = None,
+        spawner: Spawner = uniform_spawn,
+    ):
+        if not isinstance(team_size, (int, np.integer)) or not 1 <= team_size <= 11:
+            raise ValueError(f"team_size must be an integer in [1, 11], got {team_size!r}")
+        if not time_limit > 0:
+            raise ValueError(f"time_limit must be positive seconds, got {time_limit!r}")
+        self.team_size = int(team_size)
+        self.scene = Scene(team_size, team_size, walker, walker_version, physics_timestep,
+                           control_timestep)
+        self.time_limit = float(time_limit)
+        self.max_steps = int(round(time_limit / control_timestep))
+        self.terminate_on_goal = terminate_on_goal
+        self.pitch_half_size = pitch_half_size
+        self.spawner = spawner
+        self.contacts = ContactTracker(self.scene)
+        self.observations = ObservationBuilder(self.scene)
+        self.rewards = RewardChannels(self.scene)
+        self.action_low = -1.0
+        self.action_high = 1.0
+        self.step_count = 0
+        self.last_touch = -1
+        self.last_goal = 0
+        self.goals = np.zeros(2, dtype=np.int64)
+        self.rng = np.random.default_rng()
+
+    # ------------------------------------------------------------------ reset
+    def sample_pitch(self, rng: np.random.Generator) -> tuple[float, float]:
+        """Arena half extents for an area per player uniform in [100, 350] m^2."""
+        if self.pitch_half_size is not None:
+            return self.pitch_half_size
+        area = rng.uniform(constants.MIN_AREA_PER_PLAYER, constants.MAX_AREA_PER_PLAYER)
+        return half_size_from_area(area * self.scene.num_players)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        s = self.scene
+        mujoco.mj_resetData(s.model, s.data)
+        s.set_pitch(*self.sample_pitch(rng))
+        self.step_count = 0
+        self.goals[:] = 0
+        self.contacts.begin_step()
+        self.kick_off()
+
+    def kick_off(self) -> None:
+        """Places everything with the spawner and forgets who touched the ball last."""
+        s = self.scene
+        self.spawner(self, self.rng)
+        mujoco.mj_forward(s.model, s.data)
+        self.contacts.reset()
+        self.observations.prev_action[:] = 0.0
+        self.last_touch = -1
+        self.last_goal = 0
+
+    # ------------------------------------------------------------------- step
+    def _goal_detected(self) -> int:
+        """dm_control goal detectors: ball centre strictly inside a goal box."""
+        p = self.scene.pitch
+        depth, half_goal, height = constants.GOAL_SIZE
+        x, y, z = self.scene.ball_pos()
+        if abs(y) >= half_goal or not 0.0 < z < 2 * height:
+            return 0
+        if -p.half_length < x < -p.half_length + 2 * depth:
+            return -1  # ball in the home goal: away scores
+        if p.half_length - 2 * depth < x < p.half_length:
+            return 1
+        return 0
+
+    def step(self, actions: np.ndarray) -> StepOutcome:
+        """Advances one control step with ``actions`` (n, num_actuators) already validated."""
+        s, m, d = self.scene, self.scene.model, self.scene.data
+        actions = np.clip(actions, self.action_low, self.action_high)
+        d.ctrl[s.actuator_ids] = actions
+        self.observations.prev_action[:] = actions
+        warnings_before = sum(d.warning[w].number for w in _WARNINGS)
+        self.contacts.begin_step()
+        goal = 0
+        # dm_control's legacy step: step2 then step1 per substep, so positions,
+        # contacts and sensors are current at the end of the control step.
+        for _ in range(s.n_substeps):
+            mujoco.mj_step2(m, d)
+            mujoco.mj_step1(m, d)
+            self.contacts.after_substep()
+            if goal == 0:
+                goal = self._goal_detected()
+        self.contacts.end_step()
+        self.step_count += 1
+        unstable = (sum(d.warning[w].number for w in _WARNINGS) > warnings_before
+                    or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
+        touched = np.flatnonzero(self.contacts.touch)
+        if touched.size:
+            # Several touchers in one step: keep the current possessor if among them,
+            # else the lowest index (dm_control records the first contact it finds).
+            if self.last_touch not in touched:
+                self.last_touch = int(touched[0])
+        scorer = self.last_touch if goal else -1
+        channels = self.rewards.compute(goal, self.last_touch)
+        outcome = StepOutcome(
+            goal=goal, scorer=scorer, channels=channels, touch=self.contacts.touch.copy(),
+            fallen=self.contacts.fallen.copy(), unstable=bool(unstable),
+            terminated=bool(goal and self.terminate_on_goal),
+            truncated=bool(unstable or self.step_count >= self.max_steps),
+        )
+        if goal:
+            self.goals[0 if goal > 0 else 1] += 1
+        if goal and not outcome.terminated and not outcome.truncated:
+            self.kick_off()
+        self.last_goal = goal
+        return outcome
+
+    # ------------------------------------------------------------- accessors
+    @property
+    def time(self) -> float:
+        return self.step_count * self.scene.control_timestep
+
+    @property
+    def pitch(self) -> PitchGeometry:
+        return self.scene.pitch
+
+    def observe(self) -> dict[str, np.ndarray]:
+        obs = self.observations.build()
+        for value in obs.values():
+            if not np.isfinite(value).all():
+                np.nan_to_num(value, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        return obs
+
+    def match_state(self) -> dict[str, np.ndarray | float | int]:
+        """Ball and player state of the current step (see ``docs/observations.md``)."""
+        s, d = self.scene, self.scene.data
+        return {
+            "time": self.time,
+            "ball_pos": s.ball_pos().copy(),
+            "ball_vel": s.ball_vel().copy(),
+            "player_pos": s.player_pos().copy(),
+            "player_vel": s.player_vel().copy(),
+            "player_quat": s.player_quat().copy(),
+            "fallen": self.contacts.fallen.copy(),
+            "touch": self.contacts.touch.copy(),
+            "last_touch": self.last_touch,
+            "goal": self.last_goal,
+            "qpos": d.qpos.copy(),
+            "qvel": d.qvel.copy(),
+        }

@@ -1,0 +1,178 @@
+"""Per-player observations, computed for all players at once from MuJoCo arrays.
+
+Paper, Section 2 "Observation and Actuation" and its footnote: proprioception
+(joint angles and velocities, world vertical in the root frame, accelerometer,
+velocimeter, gyro, end effectors, body height, previous action), the ball, the
+goal posts and pitch corners egocentrically, and other players only partially
+(position, velocity, orientation, hands and feet, egocentric). The features are
+dm_control soccer's (``CoreObservablesAdder``): the egocentric ones are read
+from the very sensors dm_control adds to the model, gathered with one fancy
+index per group. Every key is documented in ``docs/observations.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from gymnasium import spaces
+
+from football_env import constants
+from football_env.scene import Scene
+
+#: Egocentric arena points in dm_control's clockwise order, as seen by the home
+#: team (names are relative to a player facing the opponent goal).
+ARENA_KEYS = (
+    "team_goal_back_right",
+    "team_goal_mid",
+    "team_goal_front_left",
+    "field_front_left",
+    "opponent_goal_back_left",
+    "opponent_goal_mid",
+    "opponent_goal_front_right",
+    "field_back_right",
+)
+BALL_KEYS = ("ball_ego_position", "ball_ego_linear_velocity", "ball_ego_angular_velocity")
+#: Features of one other player, in the order they fill a row of ``teammates`` / ``opponents``.
+OTHER_PLAYER_FEATURES = ("ego_position", "ego_linear_velocity", "ego_orientation",
+                         "ego_end_effectors_pos")
+PLAYER_KEYS = ("teammates", "opponents")
+
+
+def proprioception_keys(scene: Scene) -> tuple[str, ...]:
+    """Proprioceptive keys of this scene's walker, in flattening order."""
+    keys = ["joints_pos", "joints_vel"]
+    if scene.actuator_act is not None:
+        keys.append("actuator_activation")
+    keys.append("body_height")
+    if scene.walker_kind == "humanoid":
+        keys += ["end_effectors_pos", "appendages_pos"]
+    keys += ["world_zaxis", "sensors_accelerometer", "sensors_velocimeter", "sensors_gyro",
+             "prev_action"]
+    return tuple(keys)
+
+
+def football_context_keys() -> tuple[str, ...]:
+    return BALL_KEYS + ARENA_KEYS
+
+
+def _to_ego(delta: np.ndarray, xmat: np.ndarray) -> np.ndarray:
+    """World vectors (n, k, d) into each player's root frame (n, 3, 3), d in {2, 3}.
+
+    dm_control ``Entity.global_vector_to_local_frame``: ``vec @ xmat[:d, :d]``.
+    """
+    d = delta.shape[-1]
+    return np.einsum("nkd,nde->nke", delta, xmat[:, :d, :d])
+
+
+class ObservationBuilder:
+    """Builds every player's observation in one vectorised pass.
+
+    Args:
+      scene: the compiled scene.
+      players: indices of the players to observe (default all).
+      include_others: add ``teammates`` / ``opponents`` arrays (football).
+      include_arena: add goals and field corners (football, shoot).
+    """
+
+    def __init__(self, scene: Scene, include_others: bool = True, include_arena: bool = True):
+        self.scene = scene
+        self.include_others = include_others
+        self.include_arena = include_arena
+        n = scene.num_players
+        self.proprio_keys = proprioception_keys(scene)
+        index = scene.sensor_index
+        self._sensor_keys = [k for k in ("end_effectors_pos", "sensors_accelerometer",
+                                         "sensors_velocimeter", "sensors_gyro") + BALL_KEYS
+                             if k in index[0]]
+        self._sensor_idx = {k: np.stack([index[i][k] for i in range(n)])
+                            for k in self._sensor_keys}
+        self._appendage_body = (np.concatenate([scene.end_effector_body,
+                                                scene.head_body[:, None]], axis=1)
+                                if scene.walker_kind == "humanoid" else None)
+        self._others_idx: dict[str, np.ndarray] = {}
+        if include_others:
+            for key, prefix in (("teammates", "teammate"), ("opponents", "opponent")):
+                rows = []
+                for i in range(n):
+                    k = 0
+                    player_rows = []
+                    while f"{prefix}_{k}_ego_position" in index[i]:
+                        player_rows.append(np.concatenate(
+                            [index[i][f"{prefix}_{k}_{f}"] for f in OTHER_PLAYER_FEATURES]))
+                        k += 1
+                    rows.append(player_rows)
+                counts = {len(r) for r in rows}
+                if len(counts) != 1:
+                    raise ValueError("players see different numbers of others")
+                count = counts.pop()
+                width = len(rows[0][0]) if count else 0
+                self._others_idx[key] = np.asarray(rows, dtype=np.int64).reshape(n, count, width)
+        self.keys = self.proprio_keys + (BALL_KEYS if "ball_ego_position" in index[0] else ())
+        if include_arena:
+            self.keys += ARENA_KEYS
+        if include_others:
+            self.keys += PLAYER_KEYS
+        self.prev_action = np.zeros((n, scene.num_actuators))
+
+    # ------------------------------------------------------------------ spaces
+    def space(self) -> spaces.Dict:
+        """The Dict observation space of one player (all players share it)."""
+        sample = self.build()
+        return spaces.Dict({k: spaces.Box(-np.inf, np.inf, v.shape[1:], np.float32)
+                            for k, v in sample.items()})
+
+    # ------------------------------------------------------------------- build
+    def build(self) -> dict[str, np.ndarray]:
+        """All players' observations as {key: (n, ...)} float32 arrays."""
+        s, d = self.scene, self.scene.data
+        xmat = d.xmat[s.root_body].reshape(-1, 3, 3)
+        pos = d.xpos[s.root_body]
+        out: dict[str, np.ndarray] = {
+            "joints_pos": d.qpos[s.joint_qpos],
+            "joints_vel": d.qvel[s.joint_qvel],
+        }
+        if s.actuator_act is not None:
+            out["actuator_activation"] = d.act[s.actuator_act]
+        out["body_height"] = pos[:, 2:3]
+        sensordata = d.sensordata
+        for key in self._sensor_keys:
+            out[key] = sensordata[self._sensor_idx[key]]
+        if self._appendage_body is not None:
+            delta = d.xpos[self._appendage_body] - pos[:, None, :]
+            out["appendages_pos"] = _to_ego(delta, xmat).reshape(len(pos), -1)
+        out["world_zaxis"] = xmat[:, 2, :]
+        out["prev_action"] = self.prev_action
+        if self.include_arena:
+            out.update(self._arena(pos, xmat))
+        for key, idx in self._others_idx.items():
+            out[key] = sensordata[idx]
+        return {k: np.asarray(out[k], dtype=np.float32) for k in self.keys}
+
+    def _arena(self, pos: np.ndarray, xmat: np.ndarray) -> dict[str, np.ndarray]:
+        s = self.scene
+        p = s.pitch
+        depth, half_goal, height = constants.GOAL_SIZE
+        L = p.half_length
+        fx, fy = p.field_half_length, p.field_half_width
+        home = [(-L, -half_goal), (-L + depth, 0.0, height), (-L + 2 * depth, half_goal)]
+        away = [(L, half_goal), (L - depth, 0.0, height), (L - 2 * depth, -half_goal)]
+        home_view = [home[0], home[1], home[2], (fx, fy), away[0], away[1], away[2], (-fx, -fy)]
+        away_view = home_view[4:] + home_view[:4]
+        team = s.player_team
+        out = {}
+        for k, key in enumerate(ARENA_KEYS):
+            pts = np.where(team[:, None] == 0, np.asarray(home_view[k]), np.asarray(away_view[k]))
+            dim = pts.shape[1]
+            out[key] = _to_ego((pts - pos[:, :dim])[:, None, :], xmat)[:, 0, :]
+        return out
+
+
+def flatten_order(space: spaces.Dict, keys: Sequence[str]) -> list[tuple[str, int]]:
+    """(key, size) pairs in flattening order."""
+    return [(k, int(np.prod(space[k].shape))) for k in keys]
+
+
+def flatten(obs: dict[str, np.ndarray], keys: Sequence[str]) -> np.ndarray:
+    """Concatenates one player's observation dict in ``keys`` order."""
+    return np.concatenate([np.ravel(obs[k]) for k in keys]).astype(np.float32, copy=False)

@@ -1,0 +1,289 @@
+"""PettingZoo ``ParallelEnv`` for humanoid football.
+
+Agents are ``home_0 .. home_{k-1}, away_0 .. away_{k-1}``. Each acts with 56
+desired joint positions in [-1, 1] every 30 ms (Section 2 "Observation and
+Actuation"); actions outside the bounds are clipped, NaN/inf or wrongly shaped
+actions raise ``ValueError``.
+
+Per step, ``infos[agent]`` holds:
+
+* ``reward_channels``: every football reward channel by name (``rewards.CHANNELS``);
+* ``touched_ball``, ``fallen``: this agent's events this step;
+* ``touches``: agents that touched the ball this step; ``possession``: "home",
+  "away" or ``None`` (team of the last toucher since kick-off);
+* ``goal``: ``None`` or ``{"team": scoring team, "scorer": last toucher or None}``;
+* ``score``: (home goals, away goals) so far; ``physics_unstable``: ``True`` when
+  MuJoCo reported an instability, in which case the episode is truncated for all.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from football_env import constants
+from football_env.game import FootballGame, uniform_spawn
+from football_env.observations import flatten
+from football_env.render import MatchRenderer
+from football_env.validation import check_action
+
+
+def agent_names(team_size: int) -> list[str]:
+    return [f"home_{i}" for i in range(team_size)] + [f"away_{i}" for i in range(team_size)]
+
+
+class FootballParallelEnv(ParallelEnv):
+    """Humanoid football, all players acting simultaneously.
+
+    Args:
+      team_size: players per team, 1 to 11 (default 2).
+      walker: "humanoid" (default) or "boxhead" (the paper's simple embodiment).
+      walker_version: "2020" (default: V2020 gains and force limits) or "2019".
+      time_limit: seconds per episode (default 45 as in training; 90 to evaluate).
+      terminate_on_goal: end the episode at the first goal (default: play continues).
+      physics_timestep: seconds (default 0.005). control_timestep: seconds (default 0.03).
+      flatten_observations: observations as one float32 ``Box`` per agent instead
+        of a ``Dict`` (keys concatenated in ``observation_keys`` order).
+      pitch_half_size: fixed arena half extents (length, width) in metres; default
+        samples a new size per episode.
+      spawner: kick-off placement ``spawner(game, rng)`` (default uniform, dm_control's).
+      render_mode: None, "rgb_array" or "human".
+      render_width, render_height: frame size in pixels.
+    """
+
+    metadata = {
+        "name": "humanoid_football_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": int(round(1.0 / constants.CONTROL_TIMESTEP)),
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        team_size: int = 2,
+        walker: str = "humanoid",
+        walker_version: str = "2020",
+        time_limit: float = constants.TRAINING_TIME_LIMIT,
+        terminate_on_goal: bool = False,
+        physics_timestep: float = constants.PHYSICS_TIMESTEP,
+        control_timestep: float = constants.CONTROL_TIMESTEP,
+        flatten_observations: bool = False,
+        pitch_half_size: tuple[float, float] | None = None,
+        spawner=uniform_spawn,
+        render_mode: str | None = None,
+        render_width: int = 640,
+        render_height: int = 480,
+    ):
+        self._kwargs = dict(
+            team_size=team_size, walker=walker, walker_version=walker_version,
+            time_limit=time_limit, terminate_on_goal=terminate_on_goal,
+            physics_timestep=physics_timestep, control_timestep=control_timestep,
+            flatten_observations=flatten_observations, pitch_half_size=pitch_half_size,
+            spawner=spawner, render_mode=render_mode, render_width=render_width,
+            render_height=render_height,
+        )
+        self.game = FootballGame(
+            team_size=team_size, walker=walker, walker_version=walker_version,
+            time_limit=time_limit, terminate_on_goal=terminate_on_goal,
+            physics_timestep=physics_timestep, control_timestep=control_timestep,
+            pitch_half_size=pitch_half_size, spawner=spawner,
+        )
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / control_timestep)))
+        self.possible_agents = agent_names(team_size)
+        self.agents: list[str] = []
+        self.render_mode = render_mode
+        self._renderer = (MatchRenderer(self.game.scene.model, render_mode, render_width,
+                                        render_height) if render_mode is not None else None)
+        self.flatten_observations = flatten_observations
+        self._rng = np.random.default_rng()
+        self._dict_space = self.game.observations.space()
+        self.observation_keys: tuple[str, ...] = tuple(self._dict_space.spaces)
+        self._num_actuators = self.game.scene.num_actuators
+        if flatten_observations:
+            size = sum(int(np.prod(s.shape)) for s in self._dict_space.spaces.values())
+            self._agent_obs_space = spaces.Box(-np.inf, np.inf, (size,), np.float32)
+        else:
+            self._agent_obs_space = self._dict_space
+        self._agent_action_space = spaces.Box(-1.0, 1.0, (self._num_actuators,), np.float32)
+        state_size = len(self._state_vector())
+        self.state_space = spaces.Box(-np.inf, np.inf, (state_size,), np.float64)
+        self._episode_over = True
+
+    # ----------------------------------------------------------------- spaces
+    @functools.cache  # noqa: B019 - one entry per agent, as PettingZoo advises
+    def observation_space(self, agent: str) -> spaces.Space:
+        self._check_agent(agent)
+        return self._agent_obs_space
+
+    @functools.cache  # noqa: B019
+    def action_space(self, agent: str) -> spaces.Box:
+        self._check_agent(agent)
+        return self._agent_action_space
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self.possible_agents:
+            raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
+
+    # ------------------------------------------------------------------- API
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self.game.reset(self._rng)
+        self.agents = list(self.possible_agents)
+        self._episode_over = False
+        infos = {a: self._info_base(i) for i, a in enumerate(self.agents)}
+        return self._observations(), infos
+
+    def step(self, actions: dict[str, Any]):
+        if self._episode_over:
+            raise RuntimeError("step() called after the episode ended; call reset() first")
+        unknown = set(actions) - set(self.possible_agents)
+        if unknown:
+            raise ValueError(f"actions for unknown agents {sorted(unknown)}; "
+                             f"agents are {self.possible_agents}")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"missing actions for agents {missing}")
+        joint = np.stack([check_action(a, actions[a], self._num_actuators) for a in self.agents])
+        outcome = self.game.step(joint)
+        game_reward = outcome.channels["scoring"] + outcome.channels["conceding"]
+        rewards = {a: float(game_reward[i]) for i, a in enumerate(self.agents)}
+        terminations = {a: outcome.terminated for a in self.agents}
+        truncations = {a: outcome.truncated for a in self.agents}
+        touches = [a for i, a in enumerate(self.agents) if outcome.touch[i]]
+        possession = (None if self.game.last_touch < 0 and not outcome.goal
+                      else self._team_of(outcome.scorer if outcome.goal else self.game.last_touch))
+        goal = None
+        if outcome.goal:
+            goal = {"team": "home" if outcome.goal > 0 else "away",
+                    "scorer": self.agents[outcome.scorer] if outcome.scorer >= 0 else None}
+        infos = {}
+        for i, a in enumerate(self.agents):
+            info = self._info_base(i)
+            info.update(
+                reward_channels={k: float(v[i]) for k, v in outcome.channels.items()},
+                touched_ball=bool(outcome.touch[i]),
+                fallen=bool(outcome.fallen[i]),
+                touches=touches,
+                possession=possession,
+                goal=goal,
+                physics_unstable=outcome.unstable,
+            )
+            infos[a] = info
+        observations = self._observations()
+        if outcome.terminated or outcome.truncated:
+            self._episode_over = True
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def _team_of(self, index: int) -> str | None:
+        if index < 0:
+            return None
+        return "home" if index < self.game.team_size else "away"
+
+    def _info_base(self, i: int) -> dict[str, Any]:
+        return {"score": (int(self.game.goals[0]), int(self.game.goals[1])),
+                "physics_unstable": False}
+
+    def _observations(self) -> dict[str, Any]:
+        batch = self.game.observe()
+        out = {}
+        for i, agent in enumerate(self.possible_agents):
+            obs = {k: v[i] for k, v in batch.items()}
+            out[agent] = flatten(obs, self.observation_keys) if self.flatten_observations else obs
+        return out
+
+    # ------------------------------------------------------------ game state
+    def _state_vector(self) -> np.ndarray:
+        d = self.game.scene.data
+        p = self.game.pitch
+        return np.concatenate([d.qpos, d.qvel, d.act, [p.half_length, p.half_width]])
+
+    def state(self) -> np.ndarray:
+        """Global state: qpos, qvel, actuator activations, arena half extents."""
+        return self._state_vector()
+
+    def pitch(self) -> dict[str, float]:
+        """Current field geometry: length, width, goal_width, goal_height (full extents, m)."""
+        return self.game.pitch.as_dict()
+
+    def match_state(self) -> dict[str, Any]:
+        """Ball and player state after the latest reset/step (see docs/observations.md)."""
+        return self.game.match_state()
+
+    @property
+    def control_timestep(self) -> float:
+        return self.game.scene.control_timestep
+
+    # --------------------------------------------------------------- render
+    def render(self):
+        if self._renderer is None:
+            return None
+        scene = self.game.scene
+        return self._renderer.render(scene.data, scene.ball_pos(), scene.pitch.half_length)
+
+    def render_qpos(self, qpos: np.ndarray, pitch: dict[str, float]) -> np.ndarray:
+        """Renders a recorded configuration (qpos, and ``pitch()`` of its episode)."""
+        import mujoco
+
+        if self.render_mode != "rgb_array":
+            raise RuntimeError("render_qpos needs render_mode='rgb_array'")
+        scene = self.game.scene
+        if np.shape(qpos) != (scene.model.nq,):
+            raise ValueError(f"qpos must have shape ({scene.model.nq},), got {np.shape(qpos)}")
+        depth = constants.GOAL_SIZE[0]
+        scene.set_pitch(pitch["length"] / 2 + 2 * depth, pitch["width"] / 2 + 2 * depth)
+        scene.data.qpos[:] = qpos
+        mujoco.mj_kinematics(scene.model, scene.data)
+        return self.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+
+    # -------------------------------------------------------------- pickling
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.game.scene.data
+        return {
+            "kwargs": self._kwargs,
+            "rng": self._rng.bit_generator.state,
+            "game_rng": self.game.rng.bit_generator.state,
+            "agents": list(self.agents),
+            "episode_over": self._episode_over,
+            "physics": (d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.ctrl.copy(),
+                        d.qacc_warmstart.copy(), d.time),
+            "pitch": (self.game.pitch.half_length, self.game.pitch.half_width),
+            "counters": (self.game.step_count, self.game.last_touch, self.game.last_goal,
+                         self.game.goals.copy()),
+            "contacts": (self.game.contacts.fallen.copy(), self.game.contacts._steps_clear.copy(),
+                         self.game.contacts.touch.copy()),
+            "prev_action": self.game.observations.prev_action.copy(),
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        import mujoco
+
+        self.__init__(**state["kwargs"])
+        self._rng.bit_generator.state = state["rng"]
+        self.game.rng = np.random.default_rng()
+        self.game.rng.bit_generator.state = state["game_rng"]
+        self.agents = state["agents"]
+        self._episode_over = state["episode_over"]
+        self.game.scene.set_pitch(*state["pitch"])
+        d = self.game.scene.data
+        qpos, qvel, act, ctrl, warmstart, d.time = state["physics"]
+        d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = qpos, qvel, act, ctrl
+        mujoco.mj_forward(self.game.scene.model, d)
+        d.qacc_warmstart[:] = warmstart
+        g = self.game
+        g.step_count, g.last_touch, g.last_goal, goals = state["counters"]
+        g.goals[:] = goals
+        fallen, clear, touch = state["contacts"]
+        g.contacts.fallen[:], g.contacts._steps_clear[:], g.contacts.touch[:] = fallen, clear, touch
+        g.observations.prev_action[:] = state["prev_action"]

@@ -1,0 +1,65 @@
+"""Rendering: offscreen RGB frames (headless with ``MUJOCO_GL=osmesa`` or ``egl``) and
+the interactive MuJoCo viewer for ``render_mode="human"``."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+RENDER_MODES = ("human", "rgb_array")
+
+
+class MatchRenderer:
+    """A broadcast-style camera that follows the ball from the touchline."""
+
+    def __init__(self, model: mujoco.MjModel, mode: str, width: int = 640, height: int = 480):
+        if mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be one of {RENDER_MODES} or None, got {mode!r}")
+        self.mode = mode
+        self.model = model
+        self.width, self.height = width, height
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.azimuth = 90.0
+        self.camera.elevation = -30.0
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer = None
+
+    def _aim(self, data: mujoco.MjData, target: np.ndarray, half_length: float) -> None:
+        self.camera.lookat[:] = (0.5 * target[0], 0.5 * target[1], 0.5)
+        self.camera.distance = 0.9 * half_length + 6.0
+
+    def render(self, data: mujoco.MjData, target: np.ndarray, half_length: float):
+        """An (H, W, 3) uint8 frame in rgb_array mode; draws the viewer and returns None in human."""
+        self._aim(data, target, half_length)
+        if self.mode == "rgb_array":
+            if self._renderer is None:
+                self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, self.width)
+                self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, self.height)
+                self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+            self._renderer.update_scene(data, camera=self.camera)
+            return self._renderer.render().copy()
+        if self._viewer is None:
+            import os
+
+            from mujoco import viewer
+
+            if os.environ.get("MUJOCO_GL") in ("osmesa", "egl"):
+                raise RuntimeError(
+                    "render_mode='human' needs a display (MUJOCO_GL is "
+                    f"{os.environ['MUJOCO_GL']!r}); use render_mode='rgb_array' headless"
+                )
+
+            self._viewer = viewer.launch_passive(self.model, data)
+        self._viewer.cam.lookat[:] = self.camera.lookat
+        self._viewer.cam.distance = self.camera.distance
+        self._viewer.sync()
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

@@ -1,0 +1,113 @@
+"""Football reward channels (appendix "Shaping Rewards", Table "Shaping rewards").
+
+Every channel is computed for all players at once and reported by name in
+``infos[agent]["reward_channels"]``; the environment reward itself is the game
+reward ``scoring + conceding`` (+1 when your team scores, -1 when it concedes).
+
+Definitions follow dm_control's soccer statistics observables where they exist
+(``stats_vel_to_ball``, ``stats_closest_vel_to_ball``, ``stats_vel_ball_to_goal``):
+
+* ``scoring``: +1.0 when the player's team scores this step, else 0.
+* ``conceding``: -1.0 when the player's team concedes this step, else 0.
+* ``velocity_player_to_ball``: the player's horizontal root velocity projected on
+  the horizontal unit vector from the player to the ball (m/s).
+* ``closest_velocity_to_ball``: ``velocity_player_to_ball`` if the player is its
+  team's closest player to the ball, else 0.
+* ``velocity_ball_to_goal``: ball velocity projected on the unit vector from the
+  ball to the centre of the opponents' goal (m/s).
+* ``territory`` (ablation, Section "Ablation Study"): fraction of the field whose
+  nearest player belongs to the player's team, on a regular grid.
+* ``vel_ball_to_teammate_after_kick`` (ablation): while the player is the last to
+  have touched the ball, the ball velocity projected on the unit vector from the
+  ball to the player's nearest teammate (m/s); 0 otherwise or without teammates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from football_env.scene import Scene
+
+CHANNELS = (
+    "scoring",
+    "conceding",
+    "closest_velocity_to_ball",
+    "velocity_ball_to_goal",
+    "velocity_player_to_ball",
+    "territory",
+    "vel_ball_to_teammate_after_kick",
+)
+#: Grid resolution (points per axis) of the ``territory`` channel.
+TERRITORY_GRID = 16
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / (np.linalg.norm(v, axis=-1, keepdims=True) + 1e-7)
+
+
+def velocity_to_target(pos_xy: np.ndarray, vel_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
+    """Velocity (..., 2) projected on the horizontal direction to a target (dm_control)."""
+    return np.sum(_unit(target_xy - pos_xy) * vel_xy, axis=-1)
+
+
+def territory(player_xy: np.ndarray, team: np.ndarray, half_length: float,
+              half_width: float, grid: int = TERRITORY_GRID) -> np.ndarray:
+    """Per-team share (2,) of field grid points whose closest player is on that team."""
+    xs = np.linspace(-half_length, half_length, grid)
+    ys = np.linspace(-half_width, half_width, grid)
+    points = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+    dist = np.linalg.norm(points[:, None, :] - player_xy[None, :, :], axis=-1)
+    owner = team[np.argmin(dist, axis=1)]
+    home = float(np.mean(owner == 0))
+    return np.array([home, 1.0 - home])
+
+
+class RewardChannels:
+    """Computes every channel for every player from the current physics state."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        n = scene.num_players
+        team = scene.player_team
+        self._same_team = team[:, None] == team[None, :]
+        self._teammate = self._same_team & ~np.eye(n, dtype=bool)
+
+    def compute(self, goal: int, last_touch: int) -> dict[str, np.ndarray]:
+        """Channels as {name: (n,)} for a step whose goal flag is ``goal``.
+
+        Args:
+          goal: +1 home scored this step, -1 away scored, 0 no goal.
+          last_touch: index of the player who last touched the ball, or -1.
+        """
+        s, d = self.scene, self.scene.data
+        team = s.player_team
+        n = s.num_players
+        ball = s.ball_pos()
+        ball_vel = s.ball_vel()
+        pos = d.xpos[s.root_body]
+        vel = d.cvel[s.root_body, 3:]
+        team_sign = np.where(team == 0, 1, -1)
+        scored = (goal * team_sign) > 0
+        conceded = (goal * team_sign) < 0
+        to_ball = velocity_to_target(pos[:, :2], vel[:, :2], ball[None, :2])
+        dist = np.linalg.norm(ball[None] - pos, axis=1)
+        team_dist = np.where(self._same_team, dist[None, :], np.inf)
+        closest = np.argmin(team_dist, axis=1) == np.arange(n)
+        goals = s.goal_centres()
+        target_goal = goals[1 - team]
+        ball_to_goal = np.sum(_unit(target_goal - ball[None]) * ball_vel[None], axis=1)
+        share = territory(pos[:, :2], team, s.pitch.field_half_length, s.pitch.field_half_width)
+        after_kick = np.zeros(n)
+        if last_touch >= 0 and self._teammate[last_touch].any():
+            mates = np.flatnonzero(self._teammate[last_touch])
+            nearest = mates[np.argmin(np.linalg.norm(pos[mates] - ball[None], axis=1))]
+            after_kick[last_touch] = float(np.dot(_unit(pos[nearest] - ball), ball_vel))
+        return {
+            "scoring": scored.astype(float),
+            "conceding": np.where(conceded, -1.0, 0.0),
+            "closest_velocity_to_ball": np.where(closest, to_ball, 0.0),
+            "velocity_ball_to_goal": ball_to_goal,
+            "velocity_player_to_ball": to_ball,
+            "territory": share[team],
+            "vel_ball_to_teammate_after_kick": after_kick,
+        }

@@ -1,0 +1,398 @@
+"""The compiled MuJoCo scene: pitch, goals, ball-only field walls, ball, walkers.
+
+The scene is composed once from dm_control's own soccer entities (``Pitch``
+with ``field_box=True``, ``regulation_soccer_ball``, soccer ``Humanoid`` /
+``BoxHead``, ``MultiturnTask``, which also adds dm_control's egocentric
+sensors) and compiled once. Everything per episode (pitch size, wall, field-box
+and goal placement, initial poses) is written into ``model`` / ``data`` in
+place: a reset never recompiles (see ``../shared/DESIGN.md``, "Speed").
+
+The hot path only touches the raw ``mujoco.MjModel`` / ``mujoco.MjData`` and
+the index arrays computed here.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+from dm_control.locomotion import soccer
+from dm_control.locomotion.soccer import pitch as dm_pitch
+from dm_control.locomotion.soccer import team as dm_team
+
+from football_env import constants
+from football_env.walkers import make_walker
+
+# Bodies whose ground contact does not count as a fall: the tibia and below
+# (appendix "Behavior Statistics": fallen = a body part above the tibia touches
+# the ground).
+_LOWER_LEG_BODIES = ("ltibia", "rtibia", "lfoot", "rfoot", "ltoes", "rtoes")
+
+
+@dataclass(frozen=True)
+class PitchGeometry:
+    """Geometry of the current episode's pitch (all in metres).
+
+    ``half_length`` / ``half_width`` are the arena half extents to the
+    hoardings (dm_control ``Pitch.size``); the field (where the ball stays) is
+    inset by one goal depth on each side (dm_control ``Pitch._field``).
+    """
+
+    half_length: float
+    half_width: float
+    goal_size: tuple[float, float, float] = constants.GOAL_SIZE
+
+    @property
+    def field_half_length(self) -> float:
+        return self.half_length - 2 * self.goal_size[0]
+
+    @property
+    def field_half_width(self) -> float:
+        return self.half_width - 2 * self.goal_size[0]
+
+    def as_dict(self) -> dict[str, float]:
+        """Full extents of the field and goal mouth, as recordings and analyses use them."""
+        return {
+            "length": 2 * self.field_half_length,
+            "width": 2 * self.field_half_width,
+            "goal_width": 2 * self.goal_size[1],
+            "goal_height": 2 * self.goal_size[2],
+            "arena_length": 2 * self.half_length,
+            "arena_width": 2 * self.half_width,
+        }
+
+
+def half_size_from_area(area: float) -> tuple[float, float]:
+    """Arena half extents for a total area at dm_control's aspect ratio (``_area_to_size``)."""
+    ratio = constants.PITCH_ASPECT_RATIO
+    length, width = np.sqrt([area / ratio, area * ratio]) / 2.0
+    return float(length), float(width)
+
+
+def _isolate_geom(worldbody, geom, name: str):
+    """Moves a world geom into its own static body so it can be moved in place.
+
+    Geoms of the world body share one compiled bounding-volume tree; a geom in
+    a body of its own is placed through ``model.body_pos`` instead.
+    """
+    attributes = geom.get_attributes()
+    pos = attributes.pop("pos", (0.0, 0.0, 0.0))
+    attributes.pop("name", None)
+    geom.remove()
+    body = worldbody.add("body", name=name, pos=pos)
+    body.add("geom", name=name + "_geom", **attributes)
+    return body
+
+
+class Scene:
+    """One compiled scene with ``num_home`` + ``num_away`` walkers and a ball.
+
+    Attributes:
+      model, data: the raw MuJoCo structures (shared by every layer above).
+      num_players: walkers in the scene, home players first.
+      player_team: (n,) 0 for home, 1 for away.
+    """
+
+    def __init__(
+        self,
+        num_home: int,
+        num_away: int,
+        walker: str = "humanoid",
+        walker_version: str = "2020",
+        physics_timestep: float = constants.PHYSICS_TIMESTEP,
+        control_timestep: float = constants.CONTROL_TIMESTEP,
+    ):
+        if num_home < 0 or num_away < 0 or num_home + num_away < 1:
+            raise ValueError(f"need at least one player, got {num_home} home, {num_away} away")
+        self.num_home, self.num_away = num_home, num_away
+        self.num_players = num_home + num_away
+        self.walker_kind = walker
+        self.walker_version = walker_version
+        arena = soccer.Pitch(
+            size=constants.BUILD_HALF_SIZE, goal_size=constants.GOAL_SIZE, field_box=True
+        )
+        ball = soccer.regulation_soccer_ball()
+        players, walkers = [], []
+        for i in range(self.num_players):
+            team = "home" if i < num_home else "away"
+            index = i if i < num_home else i - num_home
+            w = make_walker(walker, walker_version, team, index, name=f"{team}_{index}")
+            team_enum = dm_team.Team.HOME if team == "home" else dm_team.Team.AWAY
+            players.append(soccer.Player(team_enum, w))
+            walkers.append(w)
+        task = soccer.MultiturnTask(
+            players=players, arena=arena, ball=ball, control_timestep=control_timestep
+        )
+        root = task.root_entity.mjcf_model
+        root.option.timestep = physics_timestep
+        worldbody = root.worldbody
+        wall_bodies = [_isolate_geom(worldbody, g, f"hoarding_wall_{i}")
+                       for i, g in enumerate(arena._walls)]
+        box_bodies = [_isolate_geom(worldbody, g, f"field_box_{i}")
+                      for i, g in enumerate(arena._field_box)]
+        self._arena, self._ball_entity, self._walkers = arena, ball, walkers
+        self._task = task
+        physics = mjcf.Physics.from_mjcf_model(root)
+        self._physics = physics  # keeps dm_control's binding alive for index lookups
+        self.model: mujoco.MjModel = physics.model.ptr
+        self.data: mujoco.MjData = physics.data.ptr
+        self.physics_timestep = physics_timestep
+        self.control_timestep = control_timestep
+        self.n_substeps = int(round(control_timestep / physics_timestep))
+        if self.n_substeps < 1 or abs(self.n_substeps * physics_timestep - control_timestep) > 1e-9:
+            raise ValueError(
+                f"control_timestep ({control_timestep}) must be a positive multiple of "
+                f"physics_timestep ({physics_timestep})"
+            )
+        self._index(physics, arena, ball, walkers, wall_bodies, box_bodies)
+        self.pitch = PitchGeometry(*constants.BUILD_HALF_SIZE)
+
+    # ------------------------------------------------------------------ indices
+    def _index(self, physics, arena, ball, walkers, wall_bodies, box_bodies) -> None:
+        m = self.model
+        bind = physics.bind
+        self.player_team = np.array([0] * self.num_home + [1] * self.num_away)
+        self.ball_body = int(bind(ball.root_body).element_id)
+        self.ball_geom = int(bind(ball.geom).element_id)
+        ball_joint = mjcf.get_frame_freejoint(ball.mjcf_model)
+        self.ball_qpos = int(bind(ball_joint).qposadr)
+        self.ball_qvel = int(bind(ball_joint).dofadr)
+        self.ground_geom = int(bind(arena.ground_geom).element_id)
+        vel_sensor = int(bind(ball.mjcf_model.find("sensor", "linear_velocity")).element_id)
+        self.ball_vel_sensor = np.arange(m.sensor_adr[vel_sensor], m.sensor_adr[vel_sensor] + 3)
+
+        self.frame_body = np.array(
+            [bind(mjcf.get_attachment_frame(w.mjcf_model)).element_id for w in walkers]
+        )
+        self.root_body = np.array([bind(w.root_body).element_id for w in walkers])
+        joints = [mjcf.get_frame_freejoint(w.mjcf_model) for w in walkers]
+        self.root_qpos = np.array([bind(j).qposadr for j in joints]).reshape(-1)
+        self.root_qvel = np.array([bind(j).dofadr for j in joints]).reshape(-1)
+        self.joint_qpos = np.stack(
+            [np.asarray(bind(w.observable_joints).qposadr).reshape(-1) for w in walkers]
+        )
+        self.joint_qvel = np.stack(
+            [np.asarray(bind(w.observable_joints).dofadr).reshape(-1) for w in walkers]
+        )
+        self.actuator_ids = np.stack(
+            [np.asarray(bind(w.actuators).element_id).reshape(-1) for w in walkers]
+        )
+        self.num_actuators = self.actuator_ids.shape[1]
+        act_adr = m.actuator_actadr[self.actuator_ids]
+        self.actuator_act = act_adr if (act_adr >= 0).all() else None
+        self.upright_z = float(walkers[0].upright_pose.xpos[2])
+        self.upright_quat = np.array(walkers[0].upright_pose.xquat, dtype=float)
+        self.upright_quat /= np.linalg.norm(self.upright_quat)
+        self.qpos0 = m.qpos0.copy()
+
+        humanoid = self.walker_kind == "humanoid"
+        self.end_effector_body = np.stack(
+            [np.asarray(bind(list(w.end_effectors)).element_id).reshape(-1) for w in walkers]
+        ) if humanoid else self.root_body[:, None]
+        self.head_body = np.array(
+            [bind(w.head).element_id for w in walkers]
+        ) if humanoid else self.root_body.copy()
+
+        def sensor_adr(sensors) -> np.ndarray:
+            ids = np.asarray(bind(list(sensors)).element_id).reshape(-1)
+            return np.concatenate(
+                [np.arange(m.sensor_adr[i], m.sensor_adr[i] + m.sensor_dim[i]) for i in ids]
+            )
+
+        self.sensor_index: list[dict[str, np.ndarray]] = []
+        for w in walkers:
+            s = w.mjcf_model.sensor
+            entry = {
+                "sensors_accelerometer": sensor_adr(s.accelerometer),
+                "sensors_velocimeter": sensor_adr(s.velocimeter),
+                "sensors_gyro": sensor_adr(s.gyro),
+                "ball_ego_position": sensor_adr([w.ball_ego_pos_sensor]),
+                "ball_ego_linear_velocity": sensor_adr([w.ball_ego_linvel_sensor]),
+                "ball_ego_angular_velocity": sensor_adr([w.ball_ego_angvel_sensor]),
+            }
+            if humanoid:
+                entry["end_effectors_pos"] = sensor_adr(w.end_effectors_pos_sensors)
+            for key, sensors in w.obs_on_other.items():
+                entry[key] = sensor_adr(sensors)
+            self.sensor_index.append(entry)
+
+        # geom -> player lookup, for touches and falls.
+        self.geom_player = np.full(m.ngeom, -1, dtype=np.int64)
+        self.geom_upper_body = np.zeros(m.ngeom, dtype=bool)
+        for i, w in enumerate(walkers):
+            geoms = w.mjcf_model.find_all("geom")
+            ids = np.asarray(bind(geoms).element_id).reshape(-1)
+            self.geom_player[ids] = i
+            if humanoid:
+                lower = set()
+                for name in _LOWER_LEG_BODIES:
+                    body = w.mjcf_model.find("body", name)
+                    lower |= set(np.asarray(bind(body.find_all("geom")).element_id).ravel())
+                    lower |= {int(bind(g).element_id) for g in body.geom}
+                self.geom_upper_body[[g for g in ids if g not in lower]] = True
+            else:
+                self.geom_upper_body[ids] = False  # BoxHead rolls on its body
+        self.player_geoms = [np.flatnonzero(self.geom_player == i) for i in range(self.num_players)]
+
+        # Pitch elements moved in place by ``set_pitch``.
+        self.wall_body = np.array([bind(b).element_id for b in wall_bodies])
+        self.box_body = np.array([bind(b).element_id for b in box_bodies])
+        self.box_geom = np.array([bind(b.geom[0]).element_id for b in box_bodies])
+        self.goal_body = np.array(
+            [bind(mjcf.get_attachment_frame(g.mjcf_model)).element_id
+             for g in (arena.home_goal, arena.away_goal)]
+        )
+        self._goal_build_x = np.array(
+            [-constants.BUILD_HALF_SIZE[0] + constants.GOAL_SIZE[0],
+             constants.BUILD_HALF_SIZE[0] - constants.GOAL_SIZE[0]]
+        )
+        self.perimeter_geom = np.asarray(bind(arena._perimeter).element_id).reshape(-1)
+        self.hoarding_site = np.asarray(bind(arena._hoarding).element_id).reshape(-1)
+        self.light_ids = np.asarray(bind(arena._corner_lights).element_id).reshape(-1)
+        self.top_camera = int(bind(arena._top_camera).element_id)
+
+    # -------------------------------------------------------------------- pitch
+    def set_pitch(self, half_length: float, half_width: float) -> PitchGeometry:
+        """Resizes the arena in place to half extents (dm_control ``Pitch.size``).
+
+        Writes the positions dm_control's ``RandomizedPitch.initialize_episode_mjcf``
+        would give the hoarding walls, the ball-only field box, the goals, the
+        ground, the perimeter and hoarding visuals and the lights, without
+        recompiling.
+        """
+        if not (half_length > 2 * constants.GOAL_SIZE[0] + 1 and half_width > constants.GOAL_SIZE[1]):
+            raise ValueError(f"pitch half size ({half_length}, {half_width}) is too small")
+        m = self.model
+        size = (float(half_length), float(half_width))
+        geometry = PitchGeometry(*size)
+        for body, (pos, _) in zip(self.wall_body, dm_pitch._wall_pos_xyaxes(size)):
+            m.body_pos[body] = pos
+        field_half = (geometry.field_half_length, geometry.field_half_width)
+        for body, geom, (pos, box) in zip(
+            self.box_body, self.box_geom, dm_pitch._fieldbox_pos_size(field_half, constants.GOAL_SIZE)
+        ):
+            m.body_pos[body] = pos
+            m.geom_size[geom] = box
+            m.geom_aabb[geom] = (0.0, 0.0, 0.0, *box)
+            m.geom_rbound[geom] = float(np.linalg.norm(box))
+        goal_x = np.array([-size[0] + constants.GOAL_SIZE[0], size[0] - constants.GOAL_SIZE[0]])
+        m.body_pos[self.goal_body, 0] = goal_x - self._goal_build_x
+        m.geom_size[self.ground_geom, :2] = field_half
+        self._resize_visuals(size)
+        self.pitch = geometry
+        return geometry
+
+    def _resize_visuals(self, size: tuple[float, float]) -> None:
+        """Perimeter planes, hoarding boxes, lights and top camera (dm_control ``Pitch``)."""
+        m = self.model
+        depth, _, height = constants.GOAL_SIZE
+        k = 0
+        for x in (-1, 0, 1):
+            for y in (-1, 0, 1):
+                if x == 0 and y == 0:
+                    continue
+                sx = size[0] - 2 * depth if x == 0 else depth
+                sy = size[1] - 2 * depth if y == 0 else depth
+                m.geom_size[self.perimeter_geom[k]] = (sx, sy, max(size) / 100.0)
+                m.geom_pos[self.perimeter_geom[k]] = (x * (size[0] - depth), y * (size[1] - depth), 0)
+                k += 1
+        n = len(self.hoarding_site) // 4
+        k = 0
+        for dim in (0, 1):
+            width, box_height = height / 8, height / 2
+            length = size[dim] + (2 * width if dim == 1 else 0.0)
+            box = box_height * np.ones(3)
+            box[dim], box[1 - dim] = length / n, width
+            along = np.linspace(-length, length, n, endpoint=False) + length / n
+            for sign in (-1, 1):
+                across = sign * (size[1 - dim] + width)
+                for a in along:
+                    pos = np.array((a, across, width)) if dim == 0 else np.array((across, a, width))
+                    hue = (0.5 + (np.pi + np.arctan2(pos[0], -abs(pos[1]))) / (2 * np.pi) - 0.25) % 1
+                    site = self.hoarding_site[k]
+                    m.site_pos[site], m.site_size[site] = pos, box
+                    m.site_rgba[site] = (*colorsys.hsv_to_rgb(hue, 0.7, 1.0), 1.0)
+                    k += 1
+        field = (size[0] - 2 * depth, size[1] - 2 * depth)
+        h = 0.5 * sum(field) * 2 / 3
+        for light, (x, y) in zip(
+            self.light_ids, [(-field[0], -field[1]), (-field[0], field[1]),
+                             (field[0], -field[1]), (field[0], field[1])]
+        ):
+            m.light_pos[light] = (x, y, h)
+            m.light_dir[light] = -np.array((x, y, 2 * h)) / np.linalg.norm((x, y, 2 * h))
+        m.cam_fovy[self.top_camera] = (360 / np.pi) * np.arctan2(1.1 * max(size), 95.0)
+
+    # ---------------------------------------------------------------- geometry
+    def goal_mouth_x(self) -> tuple[float, float]:
+        """x of the home and away goal lines (the field's ends)."""
+        return -self.pitch.field_half_length, self.pitch.field_half_length
+
+    def goal_centres(self) -> np.ndarray:
+        """(2, 3) centres of the home and away goal detectors (dm_control ``Goal.mid``)."""
+        depth, _, height = constants.GOAL_SIZE
+        x = self.pitch.half_length - depth
+        return np.array([[-x, 0.0, height], [x, 0.0, height]])
+
+    # --------------------------------------------------------------- placement
+    def place_walker(self, i: int, x: float, y: float, yaw: float) -> None:
+        """Upright pose (joints at ``qpos0``) at (x, y) with heading ``yaw``, at rest.
+
+        Mirrors dm_control's ``UprightInitializer`` followed by the soccer
+        ``UniformInitializer`` (yaw premultiplied onto the upright quaternion).
+        """
+        d, m = self.data, self.model
+        d.qpos[self.joint_qpos[i]] = m.qpos0[self.joint_qpos[i]]
+        adr = self.root_qpos[i]
+        d.qpos[adr:adr + 3] = (x, y, self.upright_z)
+        turn = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, turn, self.upright_quat)
+        d.qpos[adr + 3:adr + 7] = quat
+        dof = self.root_qvel[i]
+        d.qvel[dof:dof + 6] = 0.0
+        d.qvel[self.joint_qvel[i]] = 0.0
+        if self.actuator_act is not None:
+            d.act[self.actuator_act[i]] = 0.0
+
+    def place_ball(self, pos, vel=(0.0, 0.0, 0.0)) -> None:
+        d = self.data
+        d.qpos[self.ball_qpos:self.ball_qpos + 3] = pos
+        d.qpos[self.ball_qpos + 3:self.ball_qpos + 7] = (1.0, 0.0, 0.0, 0.0)
+        d.qvel[self.ball_qvel:self.ball_qvel + 3] = vel
+        d.qvel[self.ball_qvel + 3:self.ball_qvel + 6] = 0.0
+
+    def entities_overlap(self) -> bool:
+        """True when the ball or a walker touches another walker or the ball.
+
+        The uniform initializer's rejection test (dm_control
+        ``UniformInitializer._has_relevant_contact``); call after ``mj_forward``.
+        """
+        d = self.data
+        if d.ncon == 0:
+            return False
+        geoms = d.contact.geom[: d.ncon]
+        owner = np.where(geoms == self.ball_geom, self.num_players, self.geom_player[geoms])
+        return bool(np.any((owner[:, 0] >= 0) & (owner[:, 1] >= 0) & (owner[:, 0] != owner[:, 1])))
+
+    # ------------------------------------------------------------------ state
+    def ball_pos(self) -> np.ndarray:
+        """Centre of the ball (the geom; the ball body's origin is at its bottom)."""
+        return self.data.geom_xpos[self.ball_geom]
+
+    def ball_vel(self) -> np.ndarray:
+        """World linear velocity of the ball centre (dm_control's ``linear_velocity`` sensor)."""
+        return self.data.sensordata[self.ball_vel_sensor]
+
+    def player_pos(self) -> np.ndarray:
+        return self.data.xpos[self.root_body]
+
+    def player_vel(self) -> np.ndarray:
+        """(n, 3) world linear velocity of each walker's free joint."""
+        return self.data.qvel[self.root_qvel[:, None] + np.arange(3)]
+
+    def player_quat(self) -> np.ndarray:
+        return self.data.xquat[self.frame_body]
