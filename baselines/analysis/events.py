@@ -6,8 +6,10 @@ made precise here where the paper is vague):
 * A *touch* is a maximal run of consecutive steps in which one player's ``touch`` flag is set
   (within one play segment). Touches starting in the same step are ordered by player index,
   except that the env's ``last_touch`` player of that step goes last.
-* A *play segment* runs from a kickoff to the step in which a goal is scored (inclusive);
-  after a goal play restarts, so events never link across segments.
+* A *play segment* runs from a kickoff to the step in which a goal is scored; after a goal
+  play restarts, so events never link across segments. The env records the kickoff state in
+  the row of the goal step but keeps that step's touches, so a goal row's state belongs to
+  the new segment and its touches to the old one (their ball position is the previous row's).
 * A *transition* is a pair of consecutive touches, in one segment, by two different players.
   It is a *pass* if they are teammates and an *interception* if they are opponents
   (credited to the second toucher's team).
@@ -57,15 +59,25 @@ class Transition:
 
 
 def segments(rec: Recording) -> np.ndarray:
-    """(T,) play-segment index per step; a goal in step t closes the segment containing t."""
-    goals = np.asarray(rec.goal) != 0
-    return np.concatenate([[0], np.cumsum(goals)[:-1]]).astype(int)
+    """(T,) play-segment index of each recorded *state*; a goal row holds the new kickoff."""
+    return np.cumsum(np.asarray(rec.goal) != 0).astype(int)
+
+
+def event_segments(rec: Recording) -> np.ndarray:
+    """(T,) play-segment index of the *events* (touches) of each step."""
+    return segments(rec) - (np.asarray(rec.goal) != 0)
+
+
+def state_row(rec: Recording, t: int) -> int:
+    """Row holding the state in which the events of step ``t`` happened (the row before for a
+    goal step, whose row already shows the restart)."""
+    return t - 1 if t > 0 and rec.goal[t] != 0 else t
 
 
 @lru_cache(maxsize=16)
 def touches(rec: Recording) -> tuple[Touch, ...]:
     """All touches in the recording, in time order."""
-    seg = segments(rec)
+    seg = event_segments(rec)
     flags = np.asarray(rec.touch, bool)
     team = rec.team
     found: list[tuple[int, int, Touch]] = []
@@ -93,7 +105,8 @@ def transitions(rec: Recording) -> tuple[Transition, ...]:
     out = []
     for a, b in zip(ts[:-1], ts[1:], strict=True):
         if a.segment == b.segment and a.player != b.player:
-            out.append(Transition(a, b, ball[a.end].copy(), ball[b.start].copy()))
+            out.append(Transition(a, b, ball[state_row(rec, a.end)].copy(),
+                                  ball[state_row(rec, b.start)].copy()))
     return tuple(out)
 
 
@@ -114,7 +127,7 @@ def scoring_touches(rec: Recording) -> list[Touch]:
     last_of_segment: dict[int, Touch] = {}
     for touch in touches(rec):
         last_of_segment[touch.segment] = touch
-    seg = segments(rec)
+    seg = event_segments(rec)
     out = []
     for t in np.flatnonzero(np.asarray(rec.goal) != 0):
         scorer = 0 if rec.goal[t] > 0 else 1

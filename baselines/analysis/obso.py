@@ -111,7 +111,7 @@ TeamRef = tuple[Recording, int]
 
 
 def _pass_ball_speed(rec: Recording, tr: events.Transition) -> float | None:
-    steps = slice(tr.first.end + 1, tr.second.start + 1)
+    steps = slice(tr.first.end + 1, tr.second.start)  # in flight: neither player in contact
     speeds = horizontal_speed(rec.ball_vel[steps])
     return float(speeds.mean()) if speeds.size else None
 
@@ -140,8 +140,9 @@ def fit_team_model(refs: Iterable[TeamRef], label: str = "") -> TeamModel:
         ball = np.asarray(rec.ball_pos, float)[:, :2]
         for touch in events.touches(rec):
             if touch.team == team:
-                target = goal_centre(float(rec.pitch[touch.end, 0]), sign)
-                dists.append(float(np.linalg.norm(ball[touch.end] - target)))
+                row = events.state_row(rec, touch.end)
+                target = goal_centre(float(rec.pitch[row, 0]), sign)
+                dists.append(float(np.linalg.norm(ball[row] - target)))
                 scored.append((touch.player, touch.start) in goal_touches)
     all_speeds = np.concatenate(speeds) if speeds else np.zeros(0)
     player_speed = float(all_speeds.mean()) if all_speeds.size else DEFAULT_PLAYER_SPEED
@@ -242,7 +243,7 @@ def pass_obso(rec: Recording, models: Mapping[int, TeamModel],
     out = []
     for tr in events.passes(rec, None, min_range):
         receiver = tr.second.player
-        point = rec.player_pos[tr.second.start, receiver, :2]
+        point = rec.player_pos[events.state_row(rec, tr.second.start), receiver, :2]
         f = obso_field(rec, tr.first.end, tr.first.team, models, point[None], nx)
         out.append(PassObso(tr, float(f.point_values[receiver, 0]), f.total(receiver)))
     return out

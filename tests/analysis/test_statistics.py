@@ -113,3 +113,15 @@ def test_speed_and_spread() -> None:
     np.testing.assert_allclose(st.teammates_spread_out(rec), [1.0, 1.0])
     stage.player_pos[:, 3, :2] = stage.player_pos[:, 2, :2] + [3.0, 0.0]
     assert st.teammates_spread_out(stage.build())[AWAY] == 0.0
+
+
+def test_touch_in_goal_step_belongs_to_the_old_segment() -> None:
+    # home_0 passes to home_1, who scores in the very step of their touch; the env shows the
+    # kickoff state in the goal row, so the reception is read from the row before
+    stage = staged_pass(12.0)
+    stage.ball_pos[50:, :2] = 0.0  # kickoff position in the goal row
+    stage.goal[50] = 1
+    rec = stage.build()
+    (tr,) = events.transitions(rec)
+    assert tr.range == pytest.approx(12.0 * 39 / 40)
+    assert [t.player for t in events.scoring_touches(rec)] == [1]

@@ -1,0 +1,3 @@
+from baselines.analysis.cli import main
+
+main()

@@ -1,0 +1,128 @@
+"""Figures for match reports: fields and trajectories on an mplsoccer pitch, distributions."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from mplsoccer import Pitch  # noqa: E402
+
+from baselines.analysis.aggregate import TeamSummary  # noqa: E402
+from baselines.analysis.obso import ObsoField  # noqa: E402
+from baselines.analysis.recording import Recording  # noqa: E402
+from baselines.analysis.registry import STATISTICS  # noqa: E402
+
+TEAM_COLOURS = ("tab:blue", "tab:red")
+
+
+def _pitch(length: float, width: float) -> Pitch:
+    return Pitch(pitch_type="custom", pitch_length=length, pitch_width=width,
+                 line_color="black", pitch_color="white", linewidth=1)
+
+
+def _shift(xy: np.ndarray, length: float, width: float) -> np.ndarray:
+    """Env coordinates (origin at the centre) to mplsoccer custom ones (origin at a corner)."""
+    return np.asarray(xy)[..., :2] + [length / 2, width / 2]
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def plot_trajectories(rec: Recording, path: Path, start: int = 0, stop: int | None = None
+                      ) -> Path:
+    """Ball (black) and player trajectories (home blue, away red) between two steps."""
+    length, width = map(float, rec.pitch[start, :2])
+    pitch = _pitch(length, width)
+    fig, ax = pitch.draw(figsize=(8, 5.5))
+    steps = slice(start, stop)
+    for i in range(rec.n_players):
+        xy = _shift(rec.player_pos[steps, i], length, width)
+        ax.plot(xy[:, 0], xy[:, 1], color=TEAM_COLOURS[rec.team[i]], lw=1, alpha=0.8)
+        ax.scatter(*xy[-1], color=TEAM_COLOURS[rec.team[i]], s=40, zorder=3)
+        ax.annotate(rec.agents[i], xy[-1], fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ball = _shift(rec.ball_pos[steps], length, width)
+    ax.plot(ball[:, 0], ball[:, 1], color="black", lw=1.2)
+    ax.scatter(*ball[-1], color="black", s=20, zorder=4)
+    t0, t1 = rec.time[start], rec.time[steps][-1]
+    ax.set_title(f"Trajectories {t0:.1f}-{t1:.1f} s ({rec.team_label(0)} blue, "
+                 f"{rec.team_label(1)} red, attacking +x / -x)")
+    return _save(fig, path)
+
+
+def plot_obso(rec: Recording, step: int, field: ObsoField, receiver: int, path: Path,
+              reception: np.ndarray | None = None) -> Path:
+    """The paper's OBSO overview (Figure "obso_overview"): team pitch control, ball transition,
+    score model and the receiver's OBSO at one moment, with players and ball."""
+    grid = field.grid
+    pitch = _pitch(grid.length, grid.width)
+    fig, axes = pitch.draw(nrows=1, ncols=4, figsize=(20, 4.5))
+    panels = [("Pitch control (attacking team)", field.team_control, "bwr_r", (0, 1)),
+              ("Ball transition (1/m²)", field.transition, "Greens", None),
+              ("Score model", field.score, "Oranges", None),
+              (f"Receiver OBSO: {rec.agents[receiver]} (1/m²)", field.player_obso(receiver),
+               "viridis", None)]
+    extent = (0, grid.length, 0, grid.width)
+    for ax, (title, values, cmap, lim) in zip(axes, panels, strict=True):
+        vmin, vmax = lim or (0, max(float(np.max(values)), 1e-12))
+        im = ax.imshow(grid.as_image(values), extent=extent, origin="lower", cmap=cmap,
+                       vmin=vmin, vmax=vmax, alpha=0.85, zorder=0)
+        fig.colorbar(im, ax=ax, fraction=0.03)
+        players = _shift(rec.player_pos[step], grid.length, grid.width)
+        ax.scatter(players[:, 0], players[:, 1], c=[TEAM_COLOURS[k] for k in rec.team],
+                   edgecolors="white", s=50, zorder=3)
+        ax.scatter(*_shift(rec.ball_pos[step], grid.length, grid.width), c="black", s=20,
+                   zorder=4)
+        if reception is not None:
+            ax.scatter(*_shift(reception, grid.length, grid.width), marker="x", c="black",
+                       s=60, zorder=4)
+        ax.set_title(title, fontsize=10)
+    fig.suptitle(f"t = {rec.time[step]:.2f} s: total receiver OBSO {field.total(receiver):.3g}")
+    return _save(fig, path)
+
+
+def plot_distributions(summaries: Mapping[str, TeamSummary], path: Path) -> Path:
+    """Histograms of the per-episode values of every statistic, one colour per team label."""
+    stats = [s for s in STATISTICS if any(s.key in v.episodes for v in summaries.values())]
+    cols = 4
+    rows = int(np.ceil(len(stats) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.6 * rows), squeeze=False)
+    for ax, stat in zip(axes.flat, stats, strict=False):
+        for j, (label, summary) in enumerate(summaries.items()):
+            x = np.asarray(summary.episodes.get(stat.key, []), float)
+            x = x[np.isfinite(x)]
+            if x.size:
+                ax.hist(x, bins=10, alpha=0.5, label=label, color=f"C{j}")
+        ax.set_title(f"{stat.title} ({stat.unit})", fontsize=9)
+    for ax in axes.flat[len(stats):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle("Per-episode distributions")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_obso_ecdf(summaries: Mapping[str, TeamSummary], path: Path) -> Path:
+    """Empirical CDFs of receiver OBSO and total receiver OBSO over passes (paper Figure
+    "obso_results_normalized")."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for j, (label, summary) in enumerate(summaries.items()):
+        for ax, attr in zip(axes, ("receiver_obso", "total_receiver_obso"), strict=True):
+            x = np.sort([getattr(p, attr) for p in summary.passes])
+            if x.size:
+                ax.step(x, np.arange(1, x.size + 1) / x.size, where="post", color=f"C{j}",
+                        label=f"{label} ({x.size} passes)")
+    for ax, title in zip(axes, ("Receiver OBSO (1/m²)", "Total receiver OBSO"), strict=True):
+        ax.set_title(title)
+        ax.set_ylabel("ECDF")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -1,0 +1,141 @@
+"""Match reports: the statistics table per team plus figures, as Markdown + PNG + JSON."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from baselines.analysis import events, plots
+from baselines.analysis.aggregate import TeamSummary, summarise
+from baselines.analysis.obso import TeamModel, fit_models, models_for, obso_field
+from baselines.analysis.recording import Recording, load_recording
+from baselines.analysis.registry import STATISTICS
+
+
+@dataclass(frozen=True)
+class Moment:
+    """A game moment to draw the OBSO fields for."""
+
+    rec: Recording
+    step: int
+    team: int
+    receiver: int
+    reception: np.ndarray | None
+
+
+def select_moment(recs: Sequence[Recording]) -> Moment:
+    """The longest pass over all recordings; without passes, the middle of the first
+    recording with the team in possession attacking towards its off-ball player."""
+    best: tuple[float, Moment] | None = None
+    for rec in recs:
+        for tr in events.passes(rec):
+            if best is None or tr.range > best[0]:
+                pos = rec.player_pos[tr.second.start, tr.second.player, :2]
+                best = (tr.range, Moment(rec, tr.first.end, tr.first.team, tr.second.player,
+                                         pos))
+    if best is not None:
+        return best[1]
+    rec = recs[0]
+    step = rec.n_steps // 2
+    last = int(rec.last_touch[step])
+    team = int(rec.team[last]) if last >= 0 else 0
+    players = rec.players(team)
+    dist = np.linalg.norm(rec.player_pos[step, players, :2] - rec.ball_pos[step, :2], axis=-1)
+    return Moment(rec, step, team, int(players[np.argmax(dist)]), None)
+
+
+def _write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def statistics_table(summaries: Mapping[str, TeamSummary]) -> str:
+    labels = list(summaries)
+    estimates = {label: s.estimates() for label, s in summaries.items()}
+    lines = ["| Type | Statistic | Unit | " + " | ".join(labels) + " |",
+             "|---|---|---|" + "---|" * len(labels)]
+    for stat in STATISTICS:
+        if not any(stat.key in e for e in estimates.values()):
+            continue
+        cells = []
+        for label in labels:
+            est = estimates[label].get(stat.key)
+            cells.append("n/a" if est is None else f"{est.format()} (n={est.n})")
+        lines.append(f"| {stat.group} | {stat.title} | {stat.unit} | " + " | ".join(cells) + " |")
+    lines.append("| Match | Goals for / against | goals | " + " | ".join(
+        f"{summaries[x].goals_for} / {summaries[x].goals_against}" for x in labels) + " |")
+    return "\n".join(lines)
+
+
+def models_table(models: Mapping[str, TeamModel]) -> str:
+    lines = ["| Team | v_p (m/s) | v_b (m/s) | transition mean (m) | transition sd (m) | "
+             "passes | transitions | touches | goals |", "|---|" + "---|" * 8]
+    for label, m in models.items():
+        sd = np.sqrt(np.diag(m.transition.cov))
+        lines.append(f"| {label} | {m.motion.player_speed:.2f} | {m.motion.ball_speed:.2f} | "
+                     f"({m.transition.mean[0]:.1f}, {m.transition.mean[1]:.1f}) | "
+                     f"({sd[0]:.1f}, {sd[1]:.1f}) | {m.n_passes} | {m.n_transitions} | "
+                     f"{m.n_touches} | {m.n_goals} |")
+    return "\n".join(lines)
+
+
+def _definitions() -> str:
+    return "\n".join(f"- **{s.title}** ({s.unit}): {s.description.split(':', 1)[1].strip()}"
+                     for s in STATISTICS)
+
+
+def write_report(recordings: Sequence[str | os.PathLike[str] | Recording],
+                 out_dir: str | os.PathLike[str], nx: int = 48) -> Path:
+    """Compute everything for ``recordings`` and write ``report.md``, ``statistics.json`` and
+    figures into ``out_dir``; returns the Markdown path."""
+    recs = [r if isinstance(r, Recording) else load_recording(r) for r in recordings]
+    if not recs:
+        raise ValueError("no recordings given")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    models = fit_models(recs)
+    summaries = summarise(recs, models)
+
+    moment = select_moment(recs)
+    field = obso_field(moment.rec, moment.step, moment.team, models_for(moment.rec, models),
+                       nx=nx)
+    figures = {
+        "Trajectories (first recording)": plots.plot_trajectories(recs[0],
+                                                                  out / "trajectories.png"),
+        "OBSO components at the longest pass": plots.plot_obso(
+            moment.rec, moment.step, field, moment.receiver, out / "obso_fields.png",
+            moment.reception),
+        "Per-episode distributions": plots.plot_distributions(summaries,
+                                                              out / "distributions.png"),
+        "Receiver OBSO ECDFs": plots.plot_obso_ecdf(summaries, out / "obso_ecdf.png"),
+    }
+    n_steps = sum(r.n_steps - 1 for r in recs)
+    md = [
+        "# Match report", "",
+        f"{len(recs)} recording(s), {n_steps} control steps, "
+        f"{sum(r.duration for r in recs):.1f} s of play. Values are means over episodes ± "
+        "standard error (sample std of episode values / sqrt(n)); n counts episodes in which "
+        "the statistic is defined. Division of labour aggregates as 1 - E[crowding] / "
+        "E[close to ball].", "",
+        "## Behaviour statistics", "", statistics_table(summaries), "",
+        "## Fitted OBSO models", "", models_table(models), "",
+        "## Figures", "",
+        *[f"### {title}\n\n![{title}]({path.name})\n" for title, path in figures.items()],
+        "## Definitions", "", _definitions(), "",
+    ]
+    _write_text(out / "report.md", "\n".join(md))
+    data = {
+        label: {key: {"mean": e.mean, "se": e.se, "n": e.n}
+                for key, e in s.estimates().items()}
+        | {"goals_for": s.goals_for, "goals_against": s.goals_against,
+           "episodes": s.n_episodes}
+        for label, s in summaries.items()
+    }
+    _write_text(out / "statistics.json", json.dumps(data, indent=2, allow_nan=True))
+    return out / "report.md"

@@ -1,0 +1,54 @@
+"""Replaying a recording: render its recorded physics configurations (``qpos``) into frames and
+an mp4. Needs the simulator (``football_env``) and imageio-ffmpeg."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.analysis.recording import Recording
+
+
+def make_render_env(rec: Recording, **kwargs: Any) -> Any:
+    """A football env able to render ``rec``'s configurations (``render_mode='rgb_array'``)."""
+    import football_env
+
+    env = football_env.parallel_env(team_size=rec.team_size, render_mode="rgb_array", **kwargs)
+    env.reset(seed=int(rec.metadata.get("seed") or 0))
+    return env
+
+
+def replay_frames(rec: Recording, env: Any, stride: int = 1) -> Iterator[np.ndarray]:
+    """Frames of every ``stride``-th recorded step, via ``env.render_qpos(qpos, pitch)``."""
+    if rec.qpos is None:
+        raise ValueError("recording has no qpos; record with record_qpos=True to replay it")
+    for t in range(0, rec.n_steps, stride):
+        yield np.asarray(env.render_qpos(rec.qpos[t], rec.pitch_dict(t)))
+
+
+def write_video(rec: Recording, path: str | os.PathLike[str], env: Any = None,
+                stride: int = 1, fps: float | None = None) -> Path:
+    """Write the replay of ``rec`` to ``path`` (mp4, written atomically). Real time by
+    default: ``fps = 1 / (control_timestep * stride)``."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    own_env = env is None
+    env = make_render_env(rec) if own_env else env
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix or '.mp4'}")
+    try:
+        fps = fps or 1.0 / (rec.control_timestep * stride)
+        with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=2) as writer:
+            for frame in replay_frames(rec, env, stride):
+                writer.append_data(frame)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+        if own_env:
+            env.close()
+    return path
