@@ -58,4 +58,5 @@ class ContactTracker:
     def end_step(self) -> None:
         """Updates the fallen flags with the paper's 10-step recovery rule."""
         self._steps_clear = np.where(self.ground, 0, self._steps_clear + 1)
-        self.fallen = self.ground | (self.fallen & (self._steps_clear < constants.FALLEN_RECOVERY_STEPS))
+        recovering = self._steps_clear < constants.FALLEN_RECOVERY_STEPS
+        self.fallen = self.ground | (self.fallen & recovering)

@@ -48,7 +48,9 @@ def uniform_spawn(game: FootballGame, rng: np.random.Generator) -> None:
         mujoco.mj_forward(scene.model, scene.data)
         if not scene.entities_overlap():
             return
-    raise RuntimeError(f"uniform_spawn: no overlap-free kick-off in {constants.MAX_SPAWN_RETRIES} tries")
+    raise RuntimeError(
+        f"uniform_spawn: no overlap-free kick-off in {constants.MAX_SPAWN_RETRIES} tries"
+    )
 
 
 @dataclass

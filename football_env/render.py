@@ -30,12 +30,13 @@ class MatchRenderer:
         self.camera.distance = 0.9 * half_length + 6.0
 
     def render(self, data: mujoco.MjData, target: np.ndarray, half_length: float):
-        """An (H, W, 3) uint8 frame in rgb_array mode; draws the viewer and returns None in human."""
+        """An (H, W, 3) uint8 frame (rgb_array), or None after drawing the viewer (human)."""
         self._aim(data, target, half_length)
         if self.mode == "rgb_array":
             if self._renderer is None:
-                self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, self.width)
-                self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, self.height)
+                visual = self.model.vis.global_
+                visual.offwidth = max(visual.offwidth, self.width)
+                visual.offheight = max(visual.offheight, self.height)
                 self._renderer = mujoco.Renderer(self.model, self.height, self.width)
             self._renderer.update_scene(data, camera=self.camera)
             return self._renderer.render().copy()

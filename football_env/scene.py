@@ -263,7 +263,8 @@ class Scene:
         ground, the perimeter and hoarding visuals and the lights, without
         recompiling.
         """
-        if not (half_length > 2 * constants.GOAL_SIZE[0] + 1 and half_width > constants.GOAL_SIZE[1]):
+        depth, half_goal, _ = constants.GOAL_SIZE
+        if not (half_length > 2 * depth + 1 and half_width > half_goal + 2 * depth):
             raise ValueError(f"pitch half size ({half_length}, {half_width}) is too small")
         m = self.model
         size = (float(half_length), float(half_width))
@@ -271,9 +272,8 @@ class Scene:
         for body, (pos, _) in zip(self.wall_body, dm_pitch._wall_pos_xyaxes(size)):
             m.body_pos[body] = pos
         field_half = (geometry.field_half_length, geometry.field_half_width)
-        for body, geom, (pos, box) in zip(
-            self.box_body, self.box_geom, dm_pitch._fieldbox_pos_size(field_half, constants.GOAL_SIZE)
-        ):
+        boxes = dm_pitch._fieldbox_pos_size(field_half, constants.GOAL_SIZE)
+        for body, geom, (pos, box) in zip(self.box_body, self.box_geom, boxes):
             m.body_pos[body] = pos
             m.geom_size[geom] = box
             m.geom_aabb[geom] = (0.0, 0.0, 0.0, *box)
@@ -297,7 +297,8 @@ class Scene:
                 sx = size[0] - 2 * depth if x == 0 else depth
                 sy = size[1] - 2 * depth if y == 0 else depth
                 m.geom_size[self.perimeter_geom[k]] = (sx, sy, max(size) / 100.0)
-                m.geom_pos[self.perimeter_geom[k]] = (x * (size[0] - depth), y * (size[1] - depth), 0)
+                m.geom_pos[self.perimeter_geom[k]] = (x * (size[0] - depth),
+                                                      y * (size[1] - depth), 0)
                 k += 1
         n = len(self.hoarding_site) // 4
         k = 0
@@ -311,7 +312,8 @@ class Scene:
                 across = sign * (size[1 - dim] + width)
                 for a in along:
                     pos = np.array((a, across, width)) if dim == 0 else np.array((across, a, width))
-                    hue = (0.5 + (np.pi + np.arctan2(pos[0], -abs(pos[1]))) / (2 * np.pi) - 0.25) % 1
+                    angle = np.pi + np.arctan2(pos[0], -abs(pos[1]))
+                    hue = (0.5 + angle / (2 * np.pi) - 0.25) % 1
                     site = self.hoarding_site[k]
                     m.site_pos[site], m.site_size[site] = pos, box
                     m.site_rgba[site] = (*colorsys.hsv_to_rgb(hue, 0.7, 1.0), 1.0)

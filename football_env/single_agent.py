@@ -76,7 +76,8 @@ class FootballSingleAgentEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is not None:
-            self._policy_rng.bit_generator.state = np.random.default_rng(seed + 1).bit_generator.state
+            seeded = np.random.default_rng(seed + 1)
+            self._policy_rng.bit_generator.state = seeded.bit_generator.state
         observations, infos = self.football.reset(seed=seed, options=options)
         self._others_obs = {a: observations[a] for a in self.others}
         return observations[self.agent], infos[self.agent]
