@@ -1,0 +1,10 @@
+"""Shared test configuration: headless rendering and the mocap data path."""
+
+import os
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+
+REPO = Path(__file__).resolve().parents[1]
+MOCAP_DIR = Path(os.environ.get("HUMANOID_FOOTBALL_MOCAP", REPO.parent / "shared" / "mocap" / "cmu"))
