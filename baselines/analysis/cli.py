@@ -16,7 +16,7 @@ def _record(args: argparse.Namespace) -> None:
 
     env = football_env.parallel_env(team_size=args.team_size, time_limit=args.time_limit)
     out = Path(args.out)
-    metadata = {"teams": {"home": "random", "away": "random"},
+    metadata = {"teams": {"home": "home", "away": "away"}, "policy": "random",
                 "env": {"team_size": args.team_size, "time_limit": args.time_limit}}
     wrapper = RecordingWrapper(env, out.parent, prefix=f".{out.stem}", metadata=metadata)
     try:

@@ -21,13 +21,15 @@ TEAM_COLOURS = ("tab:blue", "tab:red")
 
 
 def _pitch(length: float, width: float) -> Pitch:
-    return Pitch(pitch_type="custom", pitch_length=length, pitch_width=width,
-                 line_color="black", pitch_color="white", linewidth=1)
+    """A pitch with markings scaled to the env's (small) pitch: mplsoccer's 0-100 'opta'
+    coordinates with the aspect ratio of ``length`` x ``width``."""
+    return Pitch(pitch_type="opta", pitch_length=length, pitch_width=width,
+                 line_color="black", pitch_color="white", linewidth=1, goal_type="box")
 
 
 def _shift(xy: np.ndarray, length: float, width: float) -> np.ndarray:
-    """Env coordinates (origin at the centre) to mplsoccer custom ones (origin at a corner)."""
-    return np.asarray(xy)[..., :2] + [length / 2, width / 2]
+    """Env coordinates (metres, origin at the centre) to the pitch's 0-100 coordinates."""
+    return (np.asarray(xy)[..., :2] + [length / 2, width / 2]) / [length, width] * 100.0
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
@@ -70,7 +72,7 @@ def plot_obso(rec: Recording, step: int, field: ObsoField, receiver: int, path: 
               ("Score model", field.score, "Oranges", None),
               (f"Receiver OBSO: {rec.agents[receiver]} (1/m²)", field.player_obso(receiver),
                "viridis", None)]
-    extent = (0, grid.length, 0, grid.width)
+    extent = (0, 100, 0, 100)
     for ax, (title, values, cmap, lim) in zip(axes, panels, strict=True):
         vmin, vmax = lim or (0, max(float(np.max(values)), 1e-12))
         im = ax.imshow(grid.as_image(values), extent=extent, origin="lower", cmap=cmap,
@@ -104,7 +106,8 @@ def plot_distributions(summaries: Mapping[str, TeamSummary], path: Path) -> Path
         ax.set_title(f"{stat.title} ({stat.unit})", fontsize=9)
     for ax in axes.flat[len(stats):]:
         ax.axis("off")
-    axes.flat[0].legend(fontsize=7)
+    if axes.flat[0].get_legend_handles_labels()[0]:
+        axes.flat[0].legend(fontsize=7)
     fig.suptitle("Per-episode distributions")
     fig.tight_layout()
     return _save(fig, path)
@@ -123,6 +126,9 @@ def plot_obso_ecdf(summaries: Mapping[str, TeamSummary], path: Path) -> Path:
     for ax, title in zip(axes, ("Receiver OBSO (1/m²)", "Total receiver OBSO"), strict=True):
         ax.set_title(title)
         ax.set_ylabel("ECDF")
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+        else:
+            ax.text(0.5, 0.5, "no passes", ha="center", transform=ax.transAxes)
     fig.tight_layout()
     return _save(fig, path)

@@ -4,7 +4,7 @@ an mp4. Needs the simulator (``football_env``) and imageio-ffmpeg."""
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,25 +30,34 @@ def replay_frames(rec: Recording, env: Any, stride: int = 1) -> Iterator[np.ndar
         yield np.asarray(env.render_qpos(rec.qpos[t], rec.pitch_dict(t)))
 
 
-def write_video(rec: Recording, path: str | os.PathLike[str], env: Any = None,
-                stride: int = 1, fps: float | None = None) -> Path:
-    """Write the replay of ``rec`` to ``path`` (mp4, written atomically). Real time by
-    default: ``fps = 1 / (control_timestep * stride)``."""
+def write_frames(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: float
+                 ) -> Path:
+    """Encode RGB frames to an mp4 at ``path`` (temp file + ``os.replace``)."""
     import imageio.v2 as imageio
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    own_env = env is None
-    env = make_render_env(rec) if own_env else env
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix or '.mp4'}")
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix or '.mp4'}")
     try:
-        fps = fps or 1.0 / (rec.control_timestep * stride)
         with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=2) as writer:
-            for frame in replay_frames(rec, env, stride):
+            for frame in frames:
                 writer.append_data(frame)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+    return path
+
+
+def write_video(rec: Recording, path: str | os.PathLike[str], env: Any = None,
+                stride: int = 1, fps: float | None = None) -> Path:
+    """Write the replay of ``rec`` to ``path`` (mp4). Real time by default:
+    ``fps = 1 / (control_timestep * stride)``. Creates (and closes) a render env if none is
+    given."""
+    own_env = env is None
+    env = make_render_env(rec) if own_env else env
+    try:
+        return write_frames(replay_frames(rec, env, stride), path,
+                            fps or 1.0 / (rec.control_timestep * stride))
+    finally:
         if own_env:
             env.close()
-    return path

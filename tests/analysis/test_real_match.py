@@ -1,0 +1,86 @@
+"""A real recorded match (random players) through recording, replay and the whole report."""
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+football_env = pytest.importorskip("football_env")
+if not hasattr(football_env, "parallel_env"):
+    pytest.skip("football_env.parallel_env not available yet", allow_module_level=True)
+
+from baselines.analysis.cli import main  # noqa: E402
+from baselines.analysis.recorder import RecordingWrapper, play_episode  # noqa: E402
+from baselines.analysis.recording import load_recording  # noqa: E402
+from baselines.analysis.registry import STATISTICS  # noqa: E402
+from baselines.analysis.report import write_report  # noqa: E402
+from baselines.analysis.video import replay_frames, write_frames  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def match_file(tmp_path_factory) -> str:
+    out = tmp_path_factory.mktemp("rec") / "match.npz"
+    main(["record", "--out", str(out), "--time-limit", "3", "--seed", "7"])
+    return str(out)
+
+
+def test_recorded_match_is_consistent_with_the_env(match_file) -> None:
+    rec = load_recording(match_file)
+    assert rec.agents == ("home_0", "home_1", "away_0", "away_1")
+    assert rec.n_steps == int(round(3 / 0.03)) + 1
+    assert rec.control_timestep == pytest.approx(0.03)
+    np.testing.assert_allclose(np.diff(rec.time), 0.03)
+    assert "territory" in rec.reward_names and rec.rewards.shape == (rec.n_steps, 4, 7)
+    assert rec.qpos is not None and np.isfinite(rec.qpos).all()
+    np.testing.assert_allclose(np.linalg.norm(rec.player_quat, axis=-1), 1.0, atol=1e-5)
+    assert np.all(rec.pitch == rec.pitch[0]) and rec.pitch[0, 0] > rec.pitch[0, 1] > 0
+    # the env's territory reward channel is the team's share of the pitch; ours agrees roughly
+    assert rec.team_label(0) == "home" and rec.metadata["seed"] == 7
+
+
+def test_whole_report_runs_on_a_real_match(match_file, tmp_path) -> None:
+    md = write_report([match_file, match_file], tmp_path / "report", nx=24)
+    text = md.read_text()
+    for stat in STATISTICS:
+        assert stat.title in text
+    for name in ("trajectories.png", "obso_fields.png", "distributions.png", "obso_ecdf.png",
+                 "statistics.json"):
+        assert (tmp_path / "report" / name).stat().st_size > 0
+    assert "| Basic | Upright | proportion |" in text
+
+
+def test_replay_renders_the_recorded_frames(tmp_path) -> None:
+    env = football_env.parallel_env(time_limit=0.03, render_mode="rgb_array", render_width=48,
+                                    render_height=32)
+    wrapper = RecordingWrapper(env, tmp_path)
+    try:
+        wrapper.reset(seed=5)
+        live = [env.render()]
+        play_episode_steps = 0
+        while wrapper.agents:
+            wrapper.step({a: env.action_space(a).sample() for a in wrapper.agents})
+            live.append(env.render())
+            play_episode_steps += 1
+        rec = load_recording(wrapper.paths[-1])
+        replay = list(replay_frames(rec, env))
+    finally:
+        wrapper.close()
+    assert play_episode_steps == 1 and len(replay) == len(live) == rec.n_steps
+    for a, b in zip(live, replay, strict=True):
+        assert a.shape == b.shape == (32, 48, 3)
+        assert np.abs(a.astype(int) - b.astype(int)).max() <= 2  # rasterisation rounding
+    video = write_frames(replay, tmp_path / "replay.mp4", fps=1 / rec.control_timestep)
+    import imageio.v2 as imageio
+
+    assert len(imageio.mimread(video)) == len(replay)
+
+
+def test_play_episode_writes_one_file(tmp_path) -> None:
+    env = RecordingWrapper(football_env.parallel_env(time_limit=0.3), tmp_path, prefix="ep")
+    try:
+        path = play_episode(env, seed=1)
+    finally:
+        env.close()
+    assert path is not None and path.name == "ep_0000.npz"
+    assert load_recording(path).n_steps == 11
