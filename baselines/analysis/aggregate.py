@@ -75,11 +75,12 @@ class TeamSummary:
 
 
 def summarise(recordings: Iterable[Recording],
-              models: Mapping[str, obso.TeamModel] | None = None) -> dict[str, TeamSummary]:
+              models: Mapping[str, obso.TeamModel] | None = None,
+              obso_min_range: float = obso.OBSO_MIN_PASS_RANGE) -> dict[str, TeamSummary]:
     """Per-team-label summaries of all statistics over ``recordings``."""
     summaries: dict[str, TeamSummary] = {}
     for rec in recordings:
-        values, passes = episode_statistics(rec, models)
+        values, passes = episode_statistics(rec, models, obso_min_range)
         goals = np.asarray(rec.goal)
         for team in range(2):
             label = rec.team_label(team)

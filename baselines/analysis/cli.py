@@ -32,7 +32,8 @@ def _record(args: argparse.Namespace) -> None:
 def _report(args: argparse.Namespace) -> None:
     from baselines.analysis.report import write_report
 
-    print(write_report(args.recordings, args.out, nx=args.grid))
+    print(write_report(args.recordings, args.out, nx=args.grid,
+                       obso_min_range=args.obso_min_range))
 
 
 def _video(args: argparse.Namespace) -> None:
@@ -58,6 +59,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("recordings", nargs="+")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--grid", type=int, default=48, help="pitch grid cells along the length")
+    p.add_argument("--obso-min-range", type=float, default=15.0,
+                   help="minimum pass range (m) for receiver OBSO (paper: 15; appendix: 5)")
     p.set_defaults(fn=_report)
 
     p = sub.add_parser("record", help="play and record one match with random players")

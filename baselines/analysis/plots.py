@@ -20,11 +20,15 @@ from baselines.analysis.registry import STATISTICS  # noqa: E402
 TEAM_COLOURS = ("tab:blue", "tab:red")
 
 
-def _pitch(length: float, width: float) -> Pitch:
-    """A pitch with markings scaled to the env's (small) pitch: mplsoccer's 0-100 'opta'
-    coordinates with the aspect ratio of ``length`` x ``width``."""
-    return Pitch(pitch_type="opta", pitch_length=length, pitch_width=width,
-                 line_color="black", pitch_color="white", linewidth=1, goal_type="box")
+def _draw_pitch(length: float, width: float, **kwargs) -> tuple[plt.Figure, np.ndarray]:
+    """Pitches with markings in proportion to the env's (small) pitch: mplsoccer's 0-100
+    'opta' coordinates, displayed with the aspect ratio of ``length`` x ``width``."""
+    pitch = Pitch(pitch_type="opta", line_color="black", pitch_color="white", linewidth=1,
+                  goal_type="box")
+    fig, axes = pitch.draw(**kwargs)
+    for ax in np.atleast_1d(axes).flat:
+        ax.set_aspect(width / length)
+    return fig, axes
 
 
 def _shift(xy: np.ndarray, length: float, width: float) -> np.ndarray:
@@ -43,8 +47,7 @@ def plot_trajectories(rec: Recording, path: Path, start: int = 0, stop: int | No
                       ) -> Path:
     """Ball (black) and player trajectories (home blue, away red) between two steps."""
     length, width = map(float, rec.pitch[start, :2])
-    pitch = _pitch(length, width)
-    fig, ax = pitch.draw(figsize=(8, 5.5))
+    fig, ax = _draw_pitch(length, width, figsize=(8, 5.5))
     steps = slice(start, stop)
     for i in range(rec.n_players):
         xy = _shift(rec.player_pos[steps, i], length, width)
@@ -65,8 +68,7 @@ def plot_obso(rec: Recording, step: int, field: ObsoField, receiver: int, path: 
     """The paper's OBSO overview (Figure "obso_overview"): team pitch control, ball transition,
     score model and the receiver's OBSO at one moment, with players and ball."""
     grid = field.grid
-    pitch = _pitch(grid.length, grid.width)
-    fig, axes = pitch.draw(nrows=1, ncols=4, figsize=(20, 4.5))
+    fig, axes = _draw_pitch(grid.length, grid.width, nrows=1, ncols=4, figsize=(20, 4.5))
     panels = [("Pitch control (attacking team)", field.team_control, "bwr_r", (0, 1)),
               ("Ball transition (1/m²)", field.transition, "Greens", None),
               ("Score model", field.score, "Oranges", None),
@@ -76,7 +78,8 @@ def plot_obso(rec: Recording, step: int, field: ObsoField, receiver: int, path: 
     for ax, (title, values, cmap, lim) in zip(axes, panels, strict=True):
         vmin, vmax = lim or (0, max(float(np.max(values)), 1e-12))
         im = ax.imshow(grid.as_image(values), extent=extent, origin="lower", cmap=cmap,
-                       vmin=vmin, vmax=vmax, alpha=0.85, zorder=0)
+                       vmin=vmin, vmax=vmax, alpha=0.85, zorder=0,
+                       aspect=grid.width / grid.length)
         fig.colorbar(im, ax=ax, fraction=0.03)
         players = _shift(rec.player_pos[step], grid.length, grid.width)
         ax.scatter(players[:, 0], players[:, 1], c=[TEAM_COLOURS[k] for k in rec.team],
@@ -103,6 +106,8 @@ def plot_distributions(summaries: Mapping[str, TeamSummary], path: Path) -> Path
             x = x[np.isfinite(x)]
             if x.size:
                 ax.hist(x, bins=10, alpha=0.5, label=label, color=f"C{j}")
+        if not ax.patches:
+            ax.text(0.5, 0.5, "undefined in all episodes", ha="center", transform=ax.transAxes)
         ax.set_title(f"{stat.title} ({stat.unit})", fontsize=9)
     for ax in axes.flat[len(stats):]:
         ax.axis("off")

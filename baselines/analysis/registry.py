@@ -62,14 +62,16 @@ def by_key(key: str) -> Statistic:
     return next(s for s in STATISTICS if s.key == key)
 
 
-def episode_statistics(rec: Recording, models: Mapping[str, obso.TeamModel] | None = None
+def episode_statistics(rec: Recording, models: Mapping[str, obso.TeamModel] | None = None,
+                       obso_min_range: float = obso.OBSO_MIN_PASS_RANGE,
                        ) -> tuple[dict[str, np.ndarray], list[obso.PassObso]]:
     """All statistics of one episode, ``key -> (2,)`` (home, away), plus the per-pass OBSO
-    values. OBSO statistics are skipped when ``models`` is None."""
+    values (passes of at least ``obso_min_range`` m: 15 in the paper's main table, 5 in its
+    appendix ECDFs). OBSO statistics are skipped when ``models`` is None."""
     values: dict[str, np.ndarray] = {}
     passes: list[obso.PassObso] = []
     if models is not None:
-        passes = obso.pass_obso(rec, obso.models_for(rec, models))
+        passes = obso.pass_obso(rec, obso.models_for(rec, models), obso_min_range)
     for stat in STATISTICS:
         if stat.needs_models:
             if models is not None:

@@ -12,7 +12,13 @@ import numpy as np
 
 from baselines.analysis import events, plots
 from baselines.analysis.aggregate import TeamSummary, summarise
-from baselines.analysis.obso import TeamModel, fit_models, models_for, obso_field
+from baselines.analysis.obso import (
+    OBSO_MIN_PASS_RANGE,
+    TeamModel,
+    fit_models,
+    models_for,
+    obso_field,
+)
 from baselines.analysis.recording import Recording, load_recording
 from baselines.analysis.registry import STATISTICS
 
@@ -91,7 +97,8 @@ def _definitions() -> str:
 
 
 def write_report(recordings: Sequence[str | os.PathLike[str] | Recording],
-                 out_dir: str | os.PathLike[str], nx: int = 48) -> Path:
+                 out_dir: str | os.PathLike[str], nx: int = 48,
+                 obso_min_range: float = OBSO_MIN_PASS_RANGE) -> Path:
     """Compute everything for ``recordings`` and write ``report.md``, ``statistics.json`` and
     figures into ``out_dir``; returns the Markdown path."""
     recs = [r if isinstance(r, Recording) else load_recording(r) for r in recordings]
@@ -100,7 +107,7 @@ def write_report(recordings: Sequence[str | os.PathLike[str] | Recording],
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     models = fit_models(recs)
-    summaries = summarise(recs, models)
+    summaries = summarise(recs, models, obso_min_range)
 
     moment = select_moment(recs)
     field = obso_field(moment.rec, moment.step, moment.team, models_for(moment.rec, models),
@@ -122,7 +129,7 @@ def write_report(recordings: Sequence[str | os.PathLike[str] | Recording],
         f"{sum(r.duration for r in recs):.1f} s of play. Values are means over episodes ± "
         "standard error (sample std of episode values / sqrt(n)); n counts episodes in which "
         "the statistic is defined. Division of labour aggregates as 1 - E[crowding] / "
-        "E[close to ball].", "",
+        f"E[close to ball]. Receiver OBSO uses passes of {obso_min_range:g} m or more.", "",
         "## Behaviour statistics", "", statistics_table(summaries), "",
         "## Fitted OBSO models", "", models_table(models), "",
         "## Figures", "",

@@ -10,6 +10,7 @@ football_env = pytest.importorskip("football_env")
 if not hasattr(football_env, "parallel_env"):
     pytest.skip("football_env.parallel_env not available yet", allow_module_level=True)
 
+from baselines.analysis import statistics as st  # noqa: E402
 from baselines.analysis.cli import main  # noqa: E402
 from baselines.analysis.recorder import RecordingWrapper, play_episode  # noqa: E402
 from baselines.analysis.recording import load_recording  # noqa: E402
@@ -35,8 +36,17 @@ def test_recorded_match_is_consistent_with_the_env(match_file) -> None:
     assert rec.qpos is not None and np.isfinite(rec.qpos).all()
     np.testing.assert_allclose(np.linalg.norm(rec.player_quat, axis=-1), 1.0, atol=1e-5)
     assert np.all(rec.pitch == rec.pitch[0]) and rec.pitch[0, 0] > rec.pitch[0, 1] > 0
-    # the env's territory reward channel is the team's share of the pitch; ours agrees roughly
     assert rec.team_label(0) == "home" and rec.metadata["seed"] == 7
+
+
+def test_territory_agrees_with_the_env_reward_channel(match_file) -> None:
+    # the env's territory channel is the team's share on a coarser 16 x 16 grid
+    rec = load_recording(match_file)
+    channel = rec.rewards[1:, :, rec.reward_names.index("territory")]
+    ours = st.territory(rec)
+    assert ours.sum() == pytest.approx(1.0)
+    assert ours[0] == pytest.approx(channel[:, 0].mean(), abs=0.05)
+    assert ours[1] == pytest.approx(channel[:, 2].mean(), abs=0.05)
 
 
 def test_whole_report_runs_on_a_real_match(match_file, tmp_path) -> None:
