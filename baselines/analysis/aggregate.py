@@ -21,10 +21,11 @@ class Estimate:
     n: int  # episodes in which the statistic was defined
 
     def format(self, digits: int = 3) -> str:
+        """``mean ± se`` with ``digits`` significant digits (OBSO densities are ~1e-4)."""
         if not np.isfinite(self.mean):
             return "n/a"
-        se = f" ± {self.se:.{digits}f}" if np.isfinite(self.se) else ""
-        return f"{self.mean:.{digits}f}{se}"
+        se = f" ± {self.se:.2g}" if np.isfinite(self.se) else ""
+        return f"{self.mean:.{digits}g}{se}"
 
 
 def mean_se(values: Iterable[float]) -> Estimate:
