@@ -106,14 +106,22 @@ class ObservationBuilder:
                 if len(counts) != 1:
                     raise ValueError("players see different numbers of others")
                 count = counts.pop()
-                width = len(rows[0][0]) if count else 0
-                self._others_idx[key] = np.asarray(rows, dtype=np.int64).reshape(n, count, width)
+                self._others_idx[key] = (np.asarray(rows, dtype=np.int64) if count
+                                         else np.zeros((n, 0, 0), dtype=np.int64))
+            # with no teammates (1 v 1) the empty array keeps the opponents' row width
+            width = max(v.shape[2] for v in self._others_idx.values() if v.shape[1])
+            for key, idx in self._others_idx.items():
+                if idx.shape[1] == 0:
+                    self._others_idx[key] = np.zeros((n, 0, width), dtype=np.int64)
         self.keys = self.proprio_keys + (BALL_KEYS if "ball_ego_position" in index[0] else ())
         if include_arena:
             self.keys += ARENA_KEYS
         if include_others:
             self.keys += PLAYER_KEYS
         self.prev_action = np.zeros((n, scene.num_actuators))
+        self._arena_dims = [(k, 3 if k.endswith("_mid") else 2) for k in ARENA_KEYS]
+        self._flat_points = np.array([dim == 2 for _, dim in self._arena_dims])
+        self._arena_cache: tuple | None = None
 
     # ------------------------------------------------------------------ spaces
     def space(self) -> spaces.Dict:
@@ -149,23 +157,32 @@ class ObservationBuilder:
             out[key] = sensordata[idx]
         return {k: np.asarray(out[k], dtype=np.float32) for k in self.keys}
 
-    def _arena(self, pos: np.ndarray, xmat: np.ndarray) -> dict[str, np.ndarray]:
-        s = self.scene
-        p = s.pitch
+    def _arena_points(self) -> np.ndarray:
+        """(n, 8, 3) world points of ``ARENA_KEYS`` per player; 2-d points have z = 0."""
+        p = self.scene.pitch
+        if self._arena_cache is not None and self._arena_cache[0] is p:
+            return self._arena_cache[1]
         depth, half_goal, height = constants.GOAL_SIZE
         L = p.half_length
         fx, fy = p.field_half_length, p.field_half_width
-        home = [(-L, -half_goal), (-L + depth, 0.0, height), (-L + 2 * depth, half_goal)]
-        away = [(L, half_goal), (L - depth, 0.0, height), (L - 2 * depth, -half_goal)]
-        home_view = [home[0], home[1], home[2], (fx, fy), away[0], away[1], away[2], (-fx, -fy)]
-        away_view = home_view[4:] + home_view[:4]
-        team = s.player_team
-        out = {}
-        for k, key in enumerate(ARENA_KEYS):
-            pts = np.where(team[:, None] == 0, np.asarray(home_view[k]), np.asarray(away_view[k]))
-            dim = pts.shape[1]
-            out[key] = _to_ego((pts - pos[:, :dim])[:, None, :], xmat)[:, 0, :]
-        return out
+        home = [(-L, -half_goal, 0), (-L + depth, 0, height), (-L + 2 * depth, half_goal, 0)]
+        away = [(L, half_goal, 0), (L - depth, 0, height), (L - 2 * depth, -half_goal, 0)]
+        home_view = np.array(home + [(fx, fy, 0)] + away + [(-fx, -fy, 0)], dtype=float)
+        away_view = np.concatenate([home_view[4:], home_view[:4]])
+        points = np.where(self.scene.player_team[:, None, None] == 0, home_view, away_view)
+        self._arena_cache = (p, points)
+        return points
+
+    def _arena(self, pos: np.ndarray, xmat: np.ndarray) -> dict[str, np.ndarray]:
+        """Goal and corner points egocentrically: 3-d for the goal mids, else 2-d.
+
+        With the z offset zeroed for 2-d points, the 3-d transform's first two
+        components equal dm_control's 2-d one (``vec_xy @ xmat[:2, :2]``).
+        """
+        delta = self._arena_points() - pos[:, None, :]
+        delta[:, self._flat_points, 2] = 0.0
+        ego = _to_ego(delta, xmat)
+        return {key: ego[:, k, :dim] for k, (key, dim) in enumerate(self._arena_dims)}
 
 
 def flatten_order(space: spaces.Dict, keys: Sequence[str]) -> list[tuple[str, int]]:

@@ -50,14 +50,17 @@ def velocity_to_target(pos_xy: np.ndarray, vel_xy: np.ndarray, target_xy: np.nda
     return np.sum(_unit(target_xy - pos_xy) * vel_xy, axis=-1)
 
 
-def territory(player_xy: np.ndarray, team: np.ndarray, half_length: float,
-              half_width: float, grid: int = TERRITORY_GRID) -> np.ndarray:
-    """Per-team share (2,) of field grid points whose closest player is on that team."""
+def field_grid(half_length: float, half_width: float, grid: int = TERRITORY_GRID) -> np.ndarray:
+    """(grid * grid, 2) regular grid over the field."""
     xs = np.linspace(-half_length, half_length, grid)
     ys = np.linspace(-half_width, half_width, grid)
-    points = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
-    dist = np.linalg.norm(points[:, None, :] - player_xy[None, :, :], axis=-1)
-    owner = team[np.argmin(dist, axis=1)]
+    return np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+
+
+def territory(player_xy: np.ndarray, team: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Per-team share (2,) of the ``points`` whose closest player is on that team."""
+    delta = points[:, None, :] - player_xy[None, :, :]
+    owner = team[np.argmin(np.einsum("pnd,pnd->pn", delta, delta), axis=1)]
     home = float(np.mean(owner == 0))
     return np.array([home, 1.0 - home])
 
@@ -71,6 +74,7 @@ class RewardChannels:
         team = scene.player_team
         self._same_team = team[:, None] == team[None, :]
         self._teammate = self._same_team & ~np.eye(n, dtype=bool)
+        self._grid: tuple | None = None
 
     def compute(self, goal: int, last_touch: int) -> dict[str, np.ndarray]:
         """Channels as {name: (n,)} for a step whose goal flag is ``goal``.
@@ -96,7 +100,9 @@ class RewardChannels:
         goals = s.goal_centres()
         target_goal = goals[1 - team]
         ball_to_goal = np.sum(_unit(target_goal - ball[None]) * ball_vel[None], axis=1)
-        share = territory(pos[:, :2], team, s.pitch.field_half_length, s.pitch.field_half_width)
+        if self._grid is None or self._grid[0] is not s.pitch:
+            self._grid = (s.pitch, field_grid(s.pitch.field_half_length, s.pitch.field_half_width))
+        share = territory(pos[:, :2], team, self._grid[1])
         after_kick = np.zeros(n)
         if last_touch >= 0 and self._teammate[last_touch].any():
             mates = np.flatnonzero(self._teammate[last_touch])

@@ -168,9 +168,19 @@ class Scene:
             [bind(mjcf.get_attachment_frame(w.mjcf_model)).element_id for w in walkers]
         )
         self.root_body = np.array([bind(w.root_body).element_id for w in walkers])
-        joints = [mjcf.get_frame_freejoint(w.mjcf_model) for w in walkers]
-        self.root_qpos = np.array([bind(j).qposadr for j in joints]).reshape(-1)
-        self.root_qvel = np.array([bind(j).dofadr for j in joints]).reshape(-1)
+        # Humanoids hang from a free joint; the BoxHead slides on x, y, z and steers.
+        self.free_root = self.walker_kind == "humanoid"
+        if self.free_root:
+            roots = [mjcf.get_frame_freejoint(w.mjcf_model) for w in walkers]
+        else:
+            roots = [w._root_joints[0] for w in walkers]
+            self.steer_qpos = np.array(
+                [bind(w.mjcf_model.find("joint", "steer")).qposadr for w in walkers]
+            ).reshape(-1)
+        self.root_qpos = np.array([bind(j).qposadr for j in roots]).reshape(-1)
+        self.root_qvel = np.array([bind(j).dofadr for j in roots]).reshape(-1)
+        self.walker_qpos = [self._addresses(bind, w, "qposadr", m.jnt_type) for w in walkers]
+        self.walker_dof = [self._addresses(bind, w, "dofadr", m.jnt_type) for w in walkers]
         self.joint_qpos = np.stack(
             [np.asarray(bind(w.observable_joints).qposadr).reshape(-1) for w in walkers]
         )
@@ -253,6 +263,20 @@ class Scene:
         self.hoarding_site = np.asarray(bind(arena._hoarding).element_id).reshape(-1)
         self.light_ids = np.asarray(bind(arena._corner_lights).element_id).reshape(-1)
         self.top_camera = int(bind(arena._top_camera).element_id)
+
+    @staticmethod
+    def _addresses(bind, walker, kind: str, jnt_type) -> np.ndarray:
+        """All qpos (or dof) addresses of one walker's joints, root joints included."""
+        joints = walker.mjcf_model.find_all("joint")
+        frame = mjcf.get_frame_freejoint(walker.mjcf_model)
+        joints = ([frame] if frame is not None else []) + list(joints)
+        widths = {"qposadr": (7, 4, 1, 1), "dofadr": (6, 3, 1, 1)}[kind]
+        out = []
+        for joint in joints:
+            binding = bind(joint)
+            start = int(np.ravel(getattr(binding, kind))[0])
+            out.append(np.arange(start, start + widths[int(np.ravel(binding.type)[0])]))
+        return np.concatenate(out)
 
     # -------------------------------------------------------------------- pitch
     def set_pitch(self, half_length: float, half_width: float) -> PitchGeometry:
@@ -347,16 +371,18 @@ class Scene:
         ``UniformInitializer`` (yaw premultiplied onto the upright quaternion).
         """
         d, m = self.data, self.model
-        d.qpos[self.joint_qpos[i]] = m.qpos0[self.joint_qpos[i]]
+        d.qpos[self.walker_qpos[i]] = m.qpos0[self.walker_qpos[i]]
+        d.qvel[self.walker_dof[i]] = 0.0
         adr = self.root_qpos[i]
-        d.qpos[adr:adr + 3] = (x, y, self.upright_z)
-        turn = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-        quat = np.empty(4)
-        mujoco.mju_mulQuat(quat, turn, self.upright_quat)
-        d.qpos[adr + 3:adr + 7] = quat
-        dof = self.root_qvel[i]
-        d.qvel[dof:dof + 6] = 0.0
-        d.qvel[self.joint_qvel[i]] = 0.0
+        if self.free_root:
+            d.qpos[adr:adr + 3] = (x, y, self.upright_z)
+            turn = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+            quat = np.empty(4)
+            mujoco.mju_mulQuat(quat, turn, self.upright_quat)
+            d.qpos[adr + 3:adr + 7] = quat
+        else:  # BoxHead.set_pose: root slides hold the position, steer the heading
+            d.qpos[adr:adr + 3] = (x, y, 0.0)
+            d.qpos[self.steer_qpos[i]] = yaw
         if self.actuator_act is not None:
             d.act[self.actuator_act[i]] = 0.0
 
@@ -393,8 +419,9 @@ class Scene:
         return self.data.xpos[self.root_body]
 
     def player_vel(self) -> np.ndarray:
-        """(n, 3) world linear velocity of each walker's free joint."""
+        """(n, 3) world linear velocity of each walker's root (free joint or slides)."""
         return self.data.qvel[self.root_qvel[:, None] + np.arange(3)]
 
     def player_quat(self) -> np.ndarray:
-        return self.data.xquat[self.frame_body]
+        """(n, 4) orientation (w, x, y, z) of each root body, the egocentric frame."""
+        return self.data.xquat[self.root_body]

@@ -1,0 +1,100 @@
+"""PettingZoo and Gymnasium API conformance."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import api_test, parallel_api_test
+
+import football_env
+
+
+def test_parallel_api():
+    parallel_api_test(football_env.parallel_env(time_limit=0.6), num_cycles=30)
+
+
+def test_aec_api():
+    api_test(football_env.env(time_limit=0.6), num_cycles=15)
+
+
+def test_gymnasium_single_agent_view_passes_check_env():
+    env = gym.make("HumanoidFootball-v0", time_limit=0.6)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, info = env.reset(seed=3)
+    assert env.observation_space.contains(obs)
+    assert env.action_space.shape == (56,)
+
+
+def test_agents_spaces_and_metadata():
+    env = football_env.parallel_env()
+    assert env.possible_agents == ["home_0", "home_1", "away_0", "away_1"]
+    assert env.metadata["render_fps"] == 33 and env.metadata["is_parallelizable"]
+    assert env.observation_space("home_0") is env.observation_space("home_0")
+    space = env.observation_space("away_1")
+    assert space["teammates"].shape == (1, 27) and space["opponents"].shape == (2, 27)
+    assert env.action_space("home_0") == gym.spaces.Box(-1, 1, (56,), np.float32)
+    obs, infos = env.reset(seed=0)
+    assert all(space.contains(o) for o in obs.values())
+    assert env.state().shape == env.state_space.shape
+    with pytest.raises(ValueError, match="unknown agent"):
+        env.observation_space("home_7")
+
+
+@pytest.mark.parametrize("team_size", [1, 3])
+def test_other_team_sizes(team_size):
+    env = football_env.parallel_env(team_size=team_size, time_limit=0.3)
+    obs, _ = env.reset(seed=0)
+    assert len(env.agents) == 2 * team_size
+    assert obs["home_0"]["opponents"].shape == (team_size, 27)
+    assert obs["home_0"]["teammates"].shape == (team_size - 1, 27)
+    env.step({a: env.action_space(a).sample() for a in env.agents})
+
+
+def test_team_size_validated():
+    with pytest.raises(ValueError, match="team_size"):
+        football_env.parallel_env(team_size=12)
+
+
+def test_boxhead_walker_plays_the_same_game():
+    env = football_env.parallel_env(walker="boxhead", time_limit=0.6)
+    parallel_api_test(env, num_cycles=10)
+    assert env.action_space("home_0").shape[0] == env.game.scene.num_actuators < 56
+
+
+def test_flat_observations():
+    env = football_env.parallel_env(flatten_observations=True)
+    obs, _ = env.reset(seed=0)
+    dict_env = football_env.parallel_env()
+    dict_obs, _ = dict_env.reset(seed=0)
+    flat = np.concatenate([np.ravel(dict_obs["home_1"][k]) for k in env.observation_keys])
+    np.testing.assert_array_equal(obs["home_1"], flat)
+    assert env.observation_space("home_1").shape == flat.shape
+
+
+def test_reward_channels_and_events_in_infos():
+    env = football_env.parallel_env()
+    env.reset(seed=0)
+    _, rewards, _, _, infos = env.step({a: np.zeros(56) for a in env.agents})
+    channels = infos["home_0"]["reward_channels"]
+    assert set(channels) == {"scoring", "conceding", "closest_velocity_to_ball",
+                             "velocity_ball_to_goal", "velocity_player_to_ball", "territory",
+                             "vel_ball_to_teammate_after_kick"}
+    assert rewards["home_0"] == channels["scoring"] + channels["conceding"]
+    for key in ("touched_ball", "fallen", "touches", "possession", "goal", "score",
+                "physics_unstable"):
+        assert key in infos["away_1"]
+    # territory of the two teams sums to one
+    total = infos["home_0"]["reward_channels"]["territory"] + infos["away_0"]["reward_channels"][
+        "territory"]
+    assert total == pytest.approx(1.0)
+
+
+def test_pitch_resampled_in_place_each_episode():
+    env = football_env.parallel_env()
+    model = env.game.scene.model
+    sizes = set()
+    for seed in range(4):
+        env.reset(seed=seed)
+        sizes.add(round(env.pitch()["length"], 6))
+        assert env.game.scene.model is model  # never recompiled
+    assert len(sizes) == 4
