@@ -1,0 +1,61 @@
+"""Drill frames: football's broadcast camera plus visual-only markers (targets, traces).
+
+Markers are drawn into the renderer's ``MjvScene`` after ``update_scene`` with
+``mujoco.mjv_initGeom`` (the offscreen renderer) or into the passive viewer's
+``user_scn`` ("human"), so the compiled model carries no drill-specific geometry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from football_env.render import MatchRenderer
+
+RED = (0.9, 0.1, 0.1, 0.8)
+BLUE = (0.1, 0.3, 0.9, 0.6)
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A visual sphere at ``pos`` (world, m) of ``radius`` (m) and ``rgba``."""
+
+    pos: tuple[float, float, float]
+    radius: float
+    rgba: tuple[float, float, float, float]
+
+
+def draw_markers(scn: mujoco.MjvScene, markers: list[Marker]) -> None:
+    """Appends the markers to ``scn`` (silently stops when the scene's geom buffer is full)."""
+    for marker in markers:
+        if scn.ngeom >= scn.maxgeom:
+            return
+        mujoco.mjv_initGeom(
+            scn.geoms[scn.ngeom], int(mujoco.mjtGeom.mjGEOM_SPHERE),
+            np.array([marker.radius, 0.0, 0.0]), np.asarray(marker.pos, dtype=np.float64),
+            np.eye(3).ravel(), np.asarray(marker.rgba, dtype=np.float32),
+        )
+        scn.ngeom += 1
+
+
+class DrillRenderer(MatchRenderer):
+    """``MatchRenderer`` whose frames also show the drill's markers."""
+
+    def render(self, data: mujoco.MjData, target: np.ndarray, half_length: float,
+               markers: list[Marker] | None = None):
+        markers = markers or []
+        if self.mode != "rgb_array":
+            if self._viewer is not None:
+                self._viewer.user_scn.ngeom = 0
+                draw_markers(self._viewer.user_scn, markers)
+            return super().render(data, target, half_length)
+        self._aim(data, target, half_length)
+        if self._renderer is None:
+            self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, self.width)
+            self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, self.height)
+            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+        self._renderer.update_scene(data, camera=self.camera)
+        draw_markers(self._renderer.scene, markers)
+        return self._renderer.render().copy()
