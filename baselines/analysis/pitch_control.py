@@ -59,13 +59,14 @@ def reach_probability(t: np.ndarray | float, tau: np.ndarray, sigma: np.ndarray 
 
 def player_pitch_control(pos: np.ndarray, vel: np.ndarray, ball_pos: np.ndarray,
                          targets: np.ndarray, params: list[MotionParams], ball_speed: float,
-                         dt: float = 0.04, horizon: float = 60.0, tolerance: float = 1e-3
-                         ) -> np.ndarray:
+                         dt: float = 0.04, horizon: float | None = None,
+                         tolerance: float = 1e-3) -> np.ndarray:
     """(n, G) probability that each player controls a ball passed to each target.
 
     ``pos``/``vel`` are (n, 2) horizontal states, ``params[j]`` is player ``j``'s motion model
     and ``ball_speed`` the passing team's v_b. Columns sum to at most 1 (to 1 - ``tolerance``
-    once converged within ``horizon`` seconds after the ball's arrival).
+    once converged within ``horizon`` seconds after the ball's arrival; by default long enough
+    for the fastest player to reach every target plus 10 s).
     """
     pos, vel, targets = (np.asarray(a, np.float64) for a in (pos, vel, targets))
     speeds = np.array([p.player_speed for p in params])
@@ -74,6 +75,8 @@ def player_pitch_control(pos: np.ndarray, vel: np.ndarray, ball_pos: np.ndarray,
     rate = np.array([p.control_rate for p in params])[:, None]
     tau = intercept_times(pos, vel, targets, speeds, reaction)
     arrival = np.linalg.norm(targets - np.asarray(ball_pos, float)[:2], axis=-1) / ball_speed
+    if horizon is None:
+        horizon = float(np.max(np.clip(tau.min(0) - arrival, 0.0, None))) + 10.0
     control = np.zeros_like(tau)
     remaining = np.ones(len(targets))
     for k in range(int(np.ceil(horizon / dt))):

@@ -146,3 +146,12 @@ def test_receiver_obso_only_for_long_passes() -> None:
     r = obso.receiver_obso(rec, models)
     assert r[0] == pytest.approx(value.receiver_obso) and np.isnan(r[1])
     assert obso.pass_obso(rec, obso.models_for(rec, models), min_range=20.0) == []
+
+
+def test_slow_players_still_reach_full_control() -> None:
+    slow = MotionParams(player_speed=0.3)
+    targets = np.array([[30.0, 0.0], [-30.0, 10.0]])
+    control = player_pitch_control(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2), targets,
+                                   [slow, slow], 6.0)
+    np.testing.assert_allclose(control.sum(0), 1.0, atol=1e-3)
+    np.testing.assert_allclose(control, 0.5, atol=1e-3)  # two identical players share
