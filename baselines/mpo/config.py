@@ -1,0 +1,165 @@
+"""All MPO hyperparameters in one dataclass.
+
+Defaults follow Acme's MPO (``acme/agents/jax/mpo/config.py`` and ``GaussianPolicyLossConfig``)
+unless stated otherwise; paper references are to Liu et al., "From Motor Control to Team Play in
+Simulated Humanoid Football" (Sec. 3.1 inner loop, Sec. 3.4 prior-KL objective, appendix
+"Policy Optimization with MPO" and "Agent Architecture").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+ENV_REWARD = "reward"
+"""Channel name that refers to the scalar reward returned by ``env.step``."""
+
+
+@dataclass(frozen=True)
+class RewardChannel:
+    """One shaping-reward channel l with its own discount gamma_l and coefficient alpha_l.
+
+    The surrogate objective (Sec. 3.1, Eq. SurrogateObjectiveGeneral) is
+    ``sum_l alpha_l * sum_t gamma_l^t r_l``; the critic has one output head per channel.
+    ``name`` is looked up in ``info["reward_channels"]`` when present, and ``"reward"`` refers
+    to the environment's scalar reward.
+    """
+
+    name: str = ENV_REWARD
+    alpha: float = 1.0
+    gamma: float = 0.99
+
+
+@dataclass(frozen=True)
+class ObservationSpec:
+    """Which observation keys play which role in the football torso (appendix Agent Architecture).
+
+    For Box observations leave everything empty. For Dict observations, ``proprio`` and
+    ``context`` keys are flattened and concatenated into the two MLP encoders; ``teammates`` and
+    ``opponents`` name arrays of shape ``(n, F)`` processed by the order-invariant attention.
+    Keys not listed anywhere are ignored.
+    """
+
+    proprio: tuple[str, ...] = ()
+    context: tuple[str, ...] = ()
+    teammates: str | None = None
+    opponents: str | None = None
+
+    @property
+    def uses_players(self) -> bool:
+        return self.teammates is not None or self.opponents is not None
+
+
+@dataclass
+class MPOConfig:
+    """Hyperparameters of multi-channel MPO with Retrace (one dataclass, documented defaults)."""
+
+    # --- Reward channels (Sec. 3.1; appendix MPO "Policy Evaluation").
+    channels: tuple[RewardChannel, ...] = (RewardChannel(),)
+
+    # --- Policy evaluation (Retrace, Munos et al. 2016).
+    retrace_lambda: float = 0.95  # Acme retrace_lambda.
+
+    # --- E-step (Abdolmaleki et al. 2018; Acme GaussianPolicyLossConfig).
+    # Action samples per state from the target policy, used for the non-parametric q and for
+    # the Retrace value estimate V(s) = E_pi Q(s, .).
+    num_samples: int = 20
+    epsilon: float = 0.1  # KL(q || pi_old) bound of the E-step.
+    epsilon_mean: float = 2.5e-3  # Decoupled M-step trust region on the mean.
+    epsilon_stddev: float = 1e-6  # Decoupled M-step trust region on the stddev.
+    per_dim_constraining: bool = True  # One Lagrange multiplier per action dimension.
+    # Acme-style handling of bounded actions: the policy lives in unbounded space, the env and the
+    # critic see clip(a, -1, 1), and a second E-step objective -||a - clip(a)|| with its own
+    # temperature (MO-MPO, bound ``epsilon_penalty``) keeps the policy inside the bounds.
+    action_penalization: bool = True
+    epsilon_penalty: float = 1e-3
+    # Initial values of the duals (passed through softplus, as in Acme).
+    init_temperature: float = 10.0
+    init_alpha_mean: float = 10.0
+    init_alpha_stddev: float = 1000.0
+
+    # --- Prior-KL regulariser (Sec. 3.4, Eq. "objective"): lambda * KL(pi || sum_i beta_i mu_i).
+    prior_kl_lambda: float = 0.0  # lambda; 0 disables the regulariser.
+    prior_weights: tuple[float, ...] = ()  # beta_i (normalised); empty = uniform over priors.
+    prior_kl_samples: int = 16  # Monte-Carlo samples for the mixture KL.
+
+    # --- Networks (appendix Agent Architecture).
+    observation_spec: ObservationSpec = field(default_factory=ObservationSpec)
+    encoder_sizes: tuple[int, ...] = (256, 256)  # 2-layer MLP feature encoders.
+    player_encoder_sizes: tuple[int, ...] = (64, 64)  # Teammate / opponent encoders.
+    attention_heads: int = 6  # "we compute 6 attention masks".
+    attention_dim: int = 64  # Per-head key / value size.
+    use_lstm: bool = True  # LSTM cores in policy and critic ("process history").
+    lstm_size: int = 256
+    policy_head_sizes: tuple[int, ...] = (256,)
+    critic_head_sizes: tuple[int, ...] = (256,)
+    init_stddev: float = 0.7  # Acme's init_scale of the Gaussian head.
+    min_stddev: float = 1e-6
+
+    # --- Replay of sequences (per agent).
+    sequence_length: int = 10  # Unroll length T used for the losses (T+1 steps stored).
+    burn_in: int = 0  # Extra leading steps that only warm up the LSTM state (R2D2).
+    sequence_period: int = 5  # Stride between stored sequences of one agent.
+    replay_capacity: int = 100_000  # In sequences.
+    min_replay_size: int = 1_000  # In environment steps before learning starts.
+    batch_size: int = 64  # Sequences per learner step.
+    # Sampled transitions per environment step (Acme's samples_per_insert counted in
+    # transitions); updates are due every batch_size * sequence_length / replay_ratio env steps.
+    replay_ratio: float = 32.0
+
+    # --- Optimisation (Acme defaults).
+    policy_lr: float = 1e-4
+    critic_lr: float = 1e-4
+    dual_lr: float = 1e-2
+    grad_norm_clip: float = 40.0
+    target_update_period: int = 100  # Hard copy every N learner steps (Acme default) ...
+    target_update_tau: float | None = None  # ... or Polyak averaging with this rate when set.
+
+    # --- Training loop.
+    num_envs: int = 1  # Independent agents acting (one replay adder each).
+    eval_every: int = 5_000
+    eval_episodes: int = 5
+    checkpoint_every: int = 10_000
+    checkpoint_replay: bool = True  # Store replay in checkpoints for exact resumption.
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        self.channels = tuple(self.channels)
+        if not self.channels:
+            raise ValueError("at least one reward channel is required")
+        if len({c.name for c in self.channels}) != len(self.channels):
+            raise ValueError("reward channel names must be unique")
+        if self.sequence_length < 1 or self.burn_in < 0:
+            raise ValueError("sequence_length >= 1 and burn_in >= 0 required")
+        if self.burn_in and not self.use_lstm:
+            raise ValueError("burn_in only makes sense with use_lstm=True")
+        if any(w < 0 for w in self.prior_weights):
+            raise ValueError("prior weights beta_i must be non-negative")
+
+    @property
+    def num_channels(self) -> int:
+        return len(self.channels)
+
+    @property
+    def stored_length(self) -> int:
+        """Steps stored per sequence: burn-in + T unrolled steps + 1 bootstrap step."""
+        return self.burn_in + self.sequence_length + 1
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> MPOConfig:
+        d = dict(d)
+        d["channels"] = tuple(RewardChannel(**c) for c in d.get("channels", ()))
+        if "observation_spec" in d:
+            spec = dict(d["observation_spec"])
+            spec["proprio"] = tuple(spec.get("proprio", ()))
+            spec["context"] = tuple(spec.get("context", ()))
+            d["observation_spec"] = ObservationSpec(**spec)
+        for k in ("encoder_sizes", "player_encoder_sizes", "policy_head_sizes",
+                  "critic_head_sizes", "prior_weights"):
+            if k in d:
+                d[k] = tuple(d[k])
+        return cls(**d)

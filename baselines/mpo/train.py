@@ -1,0 +1,247 @@
+"""Single-process training loop: Gymnasium envs -> Actor -> SequenceAdder -> replay -> Learner.
+
+The loop is deliberately simple (one process, ``num_envs`` independent agents stepped in
+lock-step) but keeps the seams a distributed runtime needs: acting, replay and learning only
+talk through ``Actor.act``/``Actor.load_policy``, ``SequenceReplay.add``/``sample`` and
+``Learner.step``.
+
+Replay ratio bookkeeping: the number of learner updates due is a pure function of the number
+of environment steps (``updates_due``), so a run resumed from a checkpoint performs exactly the
+updates an uninterrupted run would.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from baselines.mpo.actor import Actor
+from baselines.mpo.config import ENV_REWARD, MPOConfig, RewardChannel
+from baselines.mpo.learner import Learner
+from baselines.mpo.priors import PriorPolicy
+from baselines.mpo.replay import SequenceAdder, SequenceReplay
+
+CHECKPOINT_NAME = "checkpoint.pt"
+
+
+def extract_rewards(
+    reward: float, info: dict[str, Any], channels: Sequence[RewardChannel]
+) -> np.ndarray:
+    """Per-channel rewards: ``info["reward_channels"][name]`` when present, else the env reward
+    for the channel named ``"reward"``."""
+    table = info.get("reward_channels", {})
+    out = np.empty(len(channels), np.float32)
+    for i, ch in enumerate(channels):
+        if ch.name in table:
+            out[i] = table[ch.name]
+        elif ch.name == ENV_REWARD:
+            out[i] = reward
+        else:
+            raise KeyError(f"reward channel {ch.name!r} not in info['reward_channels']")
+    return out
+
+
+def updates_due(env_steps: int, config: MPOConfig) -> int:
+    """Learner steps owed after ``env_steps``: replay_ratio sampled transitions per env step."""
+    per_update = config.batch_size * config.sequence_length
+    return int(max(0, env_steps - config.min_replay_size) * config.replay_ratio // per_update)
+
+
+def save_atomic(obj: Any, path: str | os.PathLike[str]) -> None:
+    """torch.save to a temporary file in the same directory, fsync, then os.replace."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(obj, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+@dataclass
+class Counters:
+    env_steps: int = 0
+    learner_steps: int = 0
+    episodes: int = 0
+    sequences_added: int = 0
+
+
+@dataclass
+class History:
+    evals: list[tuple[int, float]] = field(default_factory=list)  # (env_steps, mean return)
+    train_returns: list[tuple[int, float]] = field(default_factory=list)
+
+
+def _stack(obs_list: list[Any]) -> Any:
+    if isinstance(obs_list[0], dict):
+        return {k: np.stack([o[k] for o in obs_list]) for k in obs_list[0]}
+    return np.stack(obs_list)
+
+
+class Trainer:
+    """Runs MPO on ``config.num_envs`` copies of an environment, with checkpoint/resume."""
+
+    def __init__(
+        self,
+        env_fn: Callable[[], gym.Env],
+        config: MPOConfig,
+        checkpoint_dir: str | os.PathLike[str] | None = None,
+        priors: Sequence[PriorPolicy] = (),
+        eval_env_fn: Callable[[], gym.Env] | None = None,
+    ) -> None:
+        self.config = config
+        torch.manual_seed(config.seed)
+        self.envs = [env_fn() for _ in range(config.num_envs)]
+        self.eval_env = (eval_env_fn or env_fn)()
+        obs_space, act_space = self.envs[0].observation_space, self.envs[0].action_space
+        if not isinstance(act_space, gym.spaces.Box):
+            raise TypeError("MPO here supports Box action spaces only")
+        self.learner = Learner(obs_space, act_space, config, priors)
+        self.actor = Actor(obs_space, act_space, config, seed=config.seed)
+        self.actor.load_policy(self.learner.policy_state_dict())
+        self.replay = SequenceReplay(config.replay_capacity)
+        self.adders = [
+            SequenceAdder(config.stored_length, config.sequence_period) for _ in self.envs
+        ]
+        self.rng = np.random.default_rng(config.seed)
+        self.counters = Counters()
+        self.history = History()
+        self.last_stats: dict[str, float] = {}
+        self.checkpoint_path = Path(checkpoint_dir) / CHECKPOINT_NAME if checkpoint_dir else None
+        if self.checkpoint_path is not None and self.checkpoint_path.exists():
+            self.load_checkpoint(self.checkpoint_path)
+
+    # ----------------------------------------------------------------------------- acting
+    def _reset_env(self, i: int) -> Any:
+        seed = self.config.seed + 1_000 * i + self.counters.episodes
+        obs, _ = self.envs[i].reset(seed=seed)
+        return obs
+
+    def evaluate(self, episodes: int) -> float:
+        """Mean undiscounted env return of the deterministic (mean) policy."""
+        returns = []
+        for e in range(episodes):
+            obs, _ = self.eval_env.reset(seed=10_000_000 + self.config.seed * 1_000 + e)
+            state, total, done = self.actor.initial_state(1), 0.0, False
+            while not done:
+                out = self.actor.act(_stack([obs]), state, deterministic=True)
+                state = out.state
+                obs, r, term, trunc, _ = self.eval_env.step(out.env_action[0])
+                total += float(r)
+                done = term or trunc
+            returns.append(total)
+        return float(np.mean(returns))
+
+    def train(
+        self,
+        total_env_steps: int,
+        progress: bool = True,
+        callback: Callable[[Trainer], None] | None = None,
+    ) -> History:
+        """Trains until ``total_env_steps`` (counting steps already done before a resume)."""
+        cfg, c = self.config, self.counters
+        n = len(self.envs)
+        obs = [self._reset_env(i) for i in range(n)]
+        state = self.actor.initial_state(n)
+        ep_return = np.zeros(n)
+        bar = tqdm(total=total_env_steps, initial=c.env_steps, disable=not progress,
+                   desc="mpo", unit="step", dynamic_ncols=True)
+        while c.env_steps < total_env_steps:
+            out = self.actor.act(_stack(obs), state)
+            done = np.zeros(n, bool)
+            for i, env in enumerate(self.envs):
+                next_obs, r, term, trunc, info = env.step(out.env_action[i])
+                row = [s[i].numpy() for s in state]
+                seqs = self.adders[i].add(
+                    obs[i], row, out.action[i], out.log_prob[i],
+                    extract_rewards(float(r), info, cfg.channels), 0.0 if term else 1.0,
+                )
+                ep_return[i] += float(r)
+                if term or trunc:
+                    seqs += self.adders[i].end_episode(next_obs, row)
+                    c.episodes += 1
+                    self.history.train_returns.append((c.env_steps + n, float(ep_return[i])))
+                    ep_return[i] = 0.0
+                    next_obs = self._reset_env(i)
+                    done[i] = True
+                obs[i] = next_obs
+                for s in seqs:
+                    self.replay.add(s)
+                c.sequences_added += len(seqs)
+            state = self.actor.reset_state(out.state, done)
+            prev_steps = c.env_steps
+            c.env_steps += n
+            bar.update(n)
+            self._learn()
+            if cfg.eval_every and c.env_steps // cfg.eval_every > prev_steps // cfg.eval_every:
+                self.history.evals.append((c.env_steps, self.evaluate(cfg.eval_episodes)))
+                bar.set_postfix(eval_return=f"{self.history.evals[-1][1]:.1f}",
+                                updates=c.learner_steps)
+            if (self.checkpoint_path is not None and cfg.checkpoint_every
+                    and c.env_steps // cfg.checkpoint_every > prev_steps // cfg.checkpoint_every):
+                self.save_checkpoint(self.checkpoint_path)
+            if callback is not None:
+                callback(self)
+        bar.close()
+        if self.checkpoint_path is not None:
+            self.save_checkpoint(self.checkpoint_path)
+        return self.history
+
+    # ----------------------------------------------------------------------------- learning
+    def _learn(self) -> None:
+        c = self.counters
+        due = updates_due(c.env_steps, self.config)
+        if len(self.replay) == 0 or c.learner_steps >= due:
+            return
+        while c.learner_steps < due:
+            batch = self.replay.sample(self.config.batch_size, self.rng)
+            self.last_stats = self.learner.step(batch)
+            c.learner_steps += 1
+        self.actor.load_policy(self.learner.policy_state_dict())
+
+    # ----------------------------------------------------------------------------- checkpoints
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "config": self.config.to_dict(),
+            "learner": self.learner.state_dict(),
+            "replay": self.replay.state_dict() if self.config.checkpoint_replay else None,
+            "counters": dataclasses.asdict(self.counters),
+            "history": dataclasses.asdict(self.history),
+            "rng": self.rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state(),
+            "actor_rng": self.actor.generator.get_state(),
+        }
+
+    def save_checkpoint(self, path: str | os.PathLike[str]) -> None:
+        save_atomic(self.state_dict(), path)
+
+    def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
+        state = torch.load(path, weights_only=False)
+        self.learner.load_state_dict(state["learner"])
+        self.actor.load_policy(self.learner.policy_state_dict())
+        if state["replay"] is not None:
+            self.replay.load_state_dict(state["replay"])
+        self.counters = Counters(**state["counters"])
+        self.history = History(
+            evals=[tuple(e) for e in state["history"]["evals"]],
+            train_returns=[tuple(e) for e in state["history"]["train_returns"]],
+        )
+        self.rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(state["torch_rng"])
+        self.actor.generator.set_state(state["actor_rng"])
