@@ -1,1 +1,5 @@
-"""wrappers package."""
+"""wrappers package: API-level adapters (NPMP latent actions, ...)."""
+
+from wrappers.npmp import NPMPDecoder, NPMPLatentAction, NPMPLatentActionParallel
+
+__all__ = ["NPMPDecoder", "NPMPLatentAction", "NPMPLatentActionParallel"]

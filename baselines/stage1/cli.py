@@ -1,0 +1,160 @@
+"""Command line of Stage 1: ``python -m baselines.stage1 <command> --workdir DIR [--tiny]``.
+
+Files in ``DIR``: ``clips.npz`` (convert), ``experts/<snippet>.zip|.json``
+(track), ``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors``
+and ``.json`` (distill), ``evaluation.json`` (evaluate). Every command resumes
+or overwrites its own outputs only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+from baselines.stage1.config import PRESETS, Stage1Config
+from baselines.stage1.io import atomic_path, default_mocap_dir
+
+
+def _config(args) -> Stage1Config:
+    cfg = PRESETS["tiny" if args.tiny else args.preset]()
+    if args.clips:
+        cfg.data = replace(cfg.data, clips=tuple(args.clips))
+    if args.expert_steps is not None:
+        cfg.track = replace(cfg.track, timesteps=args.expert_steps)
+    if args.distill_steps is not None:
+        cfg.npmp = replace(cfg.npmp, steps=args.distill_steps)
+    if args.rollouts is not None:
+        cfg.rollout = replace(cfg.rollout, rollouts_per_expert=args.rollouts)
+    cfg.seed = args.seed
+    return cfg
+
+
+def _snippets(workdir: Path):
+    from baselines.mocap.clip import load_clips
+
+    path = workdir / "clips.npz"
+    if not path.exists():
+        raise SystemExit(f"{path} not found: run `python -m baselines.stage1 convert` first")
+    return load_clips(path)
+
+
+def cmd_convert(args, cfg: Stage1Config, workdir: Path) -> None:
+    from baselines.mocap import HumanoidKinematics, cut_snippets, save_clips
+    from baselines.mocap.cmu import find_amc_files, load_amc_clip
+    from baselines.mocap.hdf5 import load_hdf5_clips
+    from football_env.scene import Scene
+
+    kin = HumanoidKinematics(Scene(1, 0, walker_version=cfg.walker_version,
+                                   control_timestep=cfg.control_timestep))
+    clips = []
+    if args.hdf5:
+        clips += load_hdf5_clips(args.hdf5, kin.joint_names, dt=cfg.control_timestep)
+    else:
+        folder = args.mocap or default_mocap_dir()
+        if folder is None:
+            raise SystemExit("no mocap folder: pass --mocap or set HUMANOID_FOOTBALL_MOCAP")
+        for asf, amc in find_amc_files(folder, list(cfg.data.clips) or None):
+            clips.append(load_amc_clip(asf, amc, kin))
+    snippets = [s for c in clips
+                for s in cut_snippets(c, cfg.data.min_seconds, cfg.data.max_seconds)]
+    save_clips(workdir / "clips.npz", snippets, walker_version=cfg.walker_version)
+    for s in snippets:
+        print(f"{s.name:12s} {s.num_steps:4d} steps {s.duration:5.2f} s")
+    print(f"{len(snippets)} snippets from {len(clips)} clips -> {workdir / 'clips.npz'}")
+
+
+def cmd_track(args, cfg: Stage1Config, workdir: Path) -> None:
+    from baselines.stage1.experts import train_expert
+
+    records = [train_expert(s, cfg, workdir / "experts") for s in _snippets(workdir)]
+    for r in records:
+        print(f"{r['snippet']:12s} {r['timesteps']:8d} steps  tracked {r['tracked_fraction']:.2f}"
+              f"  reward/step {r['mean_reward']:.3f}")
+    mean = sum(r["tracked_fraction"] for r in records) / len(records)
+    print(f"mean fraction of snippet tracked: {mean:.3f}")
+    _write_json(workdir / "experts" / "summary.json", records)
+
+
+def cmd_rollout(args, cfg: Stage1Config, workdir: Path) -> None:
+    from baselines.stage1.rollouts import collect
+
+    rollouts = collect(_snippets(workdir), cfg, workdir / "experts", workdir / "rollouts.h5")
+    steps = sum(len(r.action) for r in rollouts)
+    print(f"{len(rollouts)} rollouts, {steps} steps -> {workdir / 'rollouts.h5'}")
+
+
+def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
+    from baselines.npmp.train import distill, holdout_snippets
+    from baselines.stage1.rollouts import read_rollouts
+
+    attrs, rollouts = read_rollouts(workdir / "rollouts.h5")
+    held = holdout_snippets([r.snippet for r in rollouts], cfg.npmp.holdout_fraction, cfg.seed)
+    train = [r for r in rollouts if r.snippet not in held]
+    _, history = distill(train, attrs, cfg.npmp, workdir / "npmp", cfg.seed)
+    _write_json(workdir / "npmp" / "holdout.json", held)
+    print(f"held out: {held}; final {history[-1]}")
+    print(f"decoder -> {workdir / 'npmp' / 'decoder.safetensors'}")
+
+
+def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
+    from baselines.npmp.train import load_npmp
+    from baselines.stage1.evaluate import compare_random, compare_tracking
+
+    snippets = _snippets(workdir)
+    held = set(json.loads((workdir / "npmp" / "holdout.json").read_text()))
+    model, _ = load_npmp(workdir / "npmp" / "npmp.pt")
+    rows = compare_tracking(snippets, cfg, workdir / "experts", model)
+    print(f"{'snippet':12s} {'split':8s} {'expert':>7s} {'npmp':>7s}  (fraction tracked; "
+          "reward/step)")
+    for r in rows:
+        split = "held-out" if r["snippet"] in held else "train"
+        r["split"] = split
+        print(f"{r['snippet']:12s} {split:8s} {r['expert_fraction']:7.2f} {r['npmp_fraction']:7.2f}"
+              f"  ({r['expert_reward']:.3f}; {r['npmp_reward']:.3f})")
+    random = compare_random(snippets, cfg, workdir / "npmp" / "decoder.safetensors")
+    for name, v in random.items():
+        print(f"{name:15s} upright {v['upright_seconds']:5.2f} s, moved {v['distance_m']:.2f} m")
+    ratio = random["random_latents"]["upright_seconds"] / max(
+        random["random_joints"]["upright_seconds"], 1e-9)
+    print(f"upright time ratio (random latents / random joints): {ratio:.2f}")
+    _write_json(workdir / "evaluation.json", {"tracking": rows, "random": random})
+
+
+def _write_json(path: Path, value) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(value, indent=2))
+
+
+COMMANDS = {"convert": cmd_convert, "track": cmd_track, "rollout": cmd_rollout,
+            "distill": cmd_distill, "evaluate": cmd_evaluate}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m baselines.stage1", description=__doc__)
+    parser.add_argument("command", choices=[*COMMANDS, "all"])
+    parser.add_argument("--workdir", type=Path, default=Path("runs/stage1"))
+    parser.add_argument("--tiny", action="store_true", help="minutes-on-2-CPUs configuration")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default="paper",
+                        help="configuration preset (--tiny is --preset tiny)")
+    parser.add_argument("--mocap", type=Path, help="folder of ASF/AMC files "
+                        "(default $HUMANOID_FOOTBALL_MOCAP or ../shared/mocap/cmu)")
+    parser.add_argument("--hdf5", type=Path, help="dm_control HDF5 mocap file instead of AMC")
+    parser.add_argument("--clips", nargs="*", help="AMC clip names (e.g. 02_01 10_01)")
+    parser.add_argument("--expert-steps", type=int, help="PPO timesteps per expert")
+    parser.add_argument("--rollouts", type=int, help="rollouts per expert")
+    parser.add_argument("--distill-steps", type=int, help="NPMP gradient steps")
+    parser.add_argument("--seed", type=int, default=0)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    cfg = _config(args)
+    workdir = args.workdir
+    workdir.mkdir(parents=True, exist_ok=True)
+    names = list(COMMANDS) if args.command == "all" else [args.command]
+    for name in names:
+        COMMANDS[name](args, cfg, workdir)
+    return 0

@@ -1,0 +1,118 @@
+"""Stage 1 configuration: one dataclass per step, ``paper()`` and ``tiny()`` presets.
+
+The paper-scale values follow Section 3.2 and the appendix "Motion Capture and
+NPMP Training Details" (4-8 s snippets, 30 ms control, encoder MLP 2x1024 to a
+60-d latent, decoder MLP 3x1024, AR(1) prior); what the paper leaves open
+(expert RL budget, rollouts per expert, beta, the AR coefficient) follows
+MoCapAct / Merel et al. (2019) and is marked as such in docs/stage1.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass
+class DataConfig:
+    min_seconds: float = 4.0
+    max_seconds: float = 8.0
+    clips: tuple[str, ...] = ()  # empty: every AMC file in the mocap folder
+
+
+@dataclass
+class TrackConfig:
+    ref_steps: tuple[int, ...] = (1, 2, 3, 4, 5)
+    termination_threshold: float = 0.3
+    timesteps: int = 2_000_000
+    n_envs: int = 1
+    n_steps: int = 4096
+    batch_size: int = 512
+    n_epochs: int = 10
+    learning_rate: float = 1e-4
+    gamma: float = 0.95
+    net_arch: tuple[int, ...] = (1024, 1024)
+    log_std_init: float = -1.5
+    residual_scale: float = 0.3
+    checkpoint_every: int = 50_000
+    eval_episodes: int = 5
+
+
+@dataclass
+class RolloutConfig:
+    rollouts_per_expert: int = 100
+    action_noise: float = 0.1
+
+
+@dataclass
+class NPMPConfig:
+    latent_size: int = 60
+    encoder_hidden: tuple[int, ...] = (1024, 1024)
+    decoder_hidden: tuple[int, ...] = (1024, 1024, 1024)
+    beta: float = 0.01
+    ar_alpha: float = 0.95
+    window: int = 32
+    batch_size: int = 256
+    steps: int = 200_000
+    learning_rate: float = 1e-4
+    checkpoint_every: int = 2_000
+    holdout_fraction: float = 0.2
+
+
+@dataclass
+class EvalConfig:
+    episodes_per_snippet: int = 5
+    random_episodes: int = 10
+    max_steps: int = 300
+
+
+@dataclass
+class Stage1Config:
+    data: DataConfig = field(default_factory=DataConfig)
+    track: TrackConfig = field(default_factory=TrackConfig)
+    rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    npmp: NPMPConfig = field(default_factory=NPMPConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    walker_version: str = "2020"
+    control_timestep: float = 0.03
+    seed: int = 0
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def paper() -> Stage1Config:
+    """Paper-scale configuration (Section 3.2 and appendix; days of compute)."""
+    return Stage1Config()
+
+
+def tiny() -> Stage1Config:
+    """Minutes on 2 CPUs: two short clips, a few thousand PPO steps, small networks."""
+    return Stage1Config(
+        data=DataConfig(min_seconds=1.0, max_seconds=3.0, clips=("02_01", "02_03")),
+        track=TrackConfig(timesteps=2048, n_steps=512, batch_size=128, n_epochs=2,
+                          learning_rate=3e-4, net_arch=(64, 64), checkpoint_every=1024,
+                          eval_episodes=2),
+        rollout=RolloutConfig(rollouts_per_expert=3, action_noise=0.1),
+        npmp=NPMPConfig(latent_size=60, encoder_hidden=(64, 64), decoder_hidden=(64, 64, 64),
+                        window=8, batch_size=32, steps=150, learning_rate=1e-3,
+                        checkpoint_every=50, holdout_fraction=0.3),
+        eval=EvalConfig(episodes_per_snippet=1, random_episodes=2, max_steps=60),
+    )
+
+
+def small() -> Stage1Config:
+    """An hour on 2 CPUs: short snippets, 256-unit PPO experts, 256-unit NPMP."""
+    return Stage1Config(
+        data=DataConfig(min_seconds=2.0, max_seconds=4.0, clips=("02_01", "02_02", "35_01")),
+        track=TrackConfig(timesteps=40_000, n_steps=2048, batch_size=256, n_epochs=5,
+                          learning_rate=3e-4, net_arch=(256, 256), checkpoint_every=10_000,
+                          eval_episodes=3),
+        rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1),
+        npmp=NPMPConfig(encoder_hidden=(256, 256), decoder_hidden=(256, 256, 256), window=16,
+                        batch_size=64, steps=3_000, learning_rate=3e-4, checkpoint_every=500,
+                        holdout_fraction=0.2),
+        eval=EvalConfig(episodes_per_snippet=2, random_episodes=10, max_steps=300),
+    )
+
+
+PRESETS = {"paper": paper, "small": small, "tiny": tiny}

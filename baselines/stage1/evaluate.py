@@ -1,0 +1,124 @@
+"""Stage 1 evaluation (paper, Section 3.2).
+
+1. Decoder-in-the-loop tracking: the NPMP encoder's mean latent (from the
+   reference future) drives the decoder in the tracking env, from the start of
+   each snippet, compared with the snippet's expert (fraction tracked before the
+   termination error exceeds its threshold, mean CoMic reward per step).
+2. Random latents vs random joints: from a standing reference pose, AR(1)
+   latents z_t = alpha z_{t-1} + sqrt(1 - alpha^2) eps through the exported
+   decoder, against uniform random controls; time upright (root above
+   ``UPRIGHT_HEIGHT``) and distance travelled while upright.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from baselines.mocap.clip import Clip
+from baselines.stage1.config import Stage1Config
+from baselines.stage1.experts import load_expert, make_env, tracked_fraction
+from baselines.stage1.tracking_env import REFERENCE_KEY
+from wrappers.npmp import NPMPDecoder
+
+#: Root height (m) below which the V2020 humanoid (standing root height 1.14 m) counts as down.
+UPRIGHT_HEIGHT = 0.65
+
+
+def npmp_tracking_policy(model, proprio_keys):
+    """Policy for the (dict-observation) tracking env: encoder mean -> decoder. Has ``reset()``."""
+    import torch
+
+    state = {"z": torch.zeros(1, model.latent_size)}
+
+    def policy(obs):
+        with torch.no_grad():
+            x = torch.from_numpy(np.concatenate([np.ravel(obs[k]) for k in proprio_keys]))[None]
+            ref = torch.from_numpy(obs[REFERENCE_KEY])[None]
+            z, _ = model.encode(state["z"], ref)
+            state["z"] = z
+            return model.decode(x.float(), z)[0].numpy()
+
+    policy.reset = lambda: state.update(z=torch.zeros(1, model.latent_size))
+    return policy
+
+
+def _fraction(policy, env, episodes: int, seed: int) -> tuple[float, float]:
+    results = []
+    for k in range(episodes):
+        if hasattr(policy, "reset"):
+            policy.reset()
+        results.append(tracked_fraction(policy, env, 1, seed + k))
+    return tuple(np.mean(results, axis=0))
+
+
+def compare_tracking(snippets: list[Clip], cfg: Stage1Config, experts_dir: str | Path,
+                     model) -> list[dict]:
+    """Expert vs NPMP tracking from step 0 of every snippet."""
+    rows = []
+    for snippet in snippets:
+        env = make_env(snippet, cfg, random_start=False)
+        base, expert = env.unwrapped, load_expert(experts_dir, snippet.name)
+
+        def expert_policy(obs, env=env, expert=expert):
+            return env.action(expert.predict(env.env.observation(obs), deterministic=True)[0])
+
+        n = cfg.eval.episodes_per_snippet
+        ef, er = _fraction(expert_policy, base, n, cfg.seed)
+        nf, nr = _fraction(npmp_tracking_policy(model, base.proprio_keys), base, n, cfg.seed)
+        rows.append({"snippet": snippet.name, "expert_fraction": ef, "expert_reward": er,
+                     "npmp_fraction": nf, "npmp_reward": nr})
+    return rows
+
+
+def free_run(env, policy, max_steps: int, start_clip: int = 0) -> tuple[int, float]:
+    """Steps upright and distance (m) travelled while upright from a clip's first pose."""
+    env.reset(options={"clip": start_clip, "start_step": 0})
+    if hasattr(policy, "reset"):
+        policy.reset()
+    scene = env.scene
+    start = scene.data.xpos[env.kin.root_body, :2].copy()
+    steps = 0
+    for _ in range(max_steps):
+        if not env.apply(policy(env.proprioception())):
+            break
+        if scene.data.xpos[env.kin.root_body, 2] < UPRIGHT_HEIGHT:
+            break
+        steps += 1
+    distance = float(np.linalg.norm(scene.data.xpos[env.kin.root_body, :2] - start))
+    return steps, distance
+
+
+def random_latent_policy(decoder: NPMPDecoder, rng: np.random.Generator):
+    alpha = float(decoder.metadata["ar_alpha"])
+    state = {"z": rng.standard_normal(decoder.latent_size)}
+
+    def policy(obs):
+        state["z"] = alpha * state["z"] + np.sqrt(1 - alpha ** 2) * rng.standard_normal(
+            decoder.latent_size)
+        return decoder(decoder.flatten(obs)[None], state["z"][None])[0]
+
+    policy.reset = lambda: state.update(z=rng.standard_normal(decoder.latent_size))
+    return policy
+
+
+def compare_random(snippets: list[Clip], cfg: Stage1Config, decoder_path: str | Path) -> dict:
+    """Random AR(1) latents through the decoder vs random joint actions (mean over episodes)."""
+    from baselines.stage1.tracking_env import TrackingEnv
+
+    standing = [s for s in snippets if s.qpos[0, 2] > 0.9] or snippets
+    env = TrackingEnv(standing, ref_steps=cfg.track.ref_steps,
+                      walker_version=cfg.walker_version, control_timestep=cfg.control_timestep,
+                      min_steps=1)
+    decoder = NPMPDecoder.load(decoder_path)
+    rng = np.random.default_rng(cfg.seed)
+    out = {}
+    for name, policy in (("random_latents", random_latent_policy(decoder, rng)),
+                         ("random_joints", lambda obs: rng.uniform(-1, 1, 56))):
+        runs = [free_run(env, policy, cfg.eval.max_steps, k % len(standing))
+                for k in range(cfg.eval.random_episodes)]
+        steps, dist = np.mean(runs, axis=0)
+        out[name] = {"upright_seconds": float(steps * cfg.control_timestep),
+                     "distance_m": float(dist)}
+    return out

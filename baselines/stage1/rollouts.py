@@ -1,0 +1,140 @@
+"""Noisy expert rollouts for distillation (paper, Section 3.2).
+
+"Each training trajectory was obtained from a tracking policy by starting the
+episode at a random time within the corresponding reference motion snippet and
+performing a rollout until the end of the reference clip, acting according to
+the tracking policy in the presence of action noise." A rollout also ends when
+the tracking error terminates the episode.
+
+File format (HDF5, ``rollouts.h5``; see docs/stage1.md):
+
+* root attributes: ``format`` = "humanoid-football/stage1-rollouts/1",
+  ``proprio_keys``, ``proprio_sizes`` (JSON lists), ``reference_dim``,
+  ``ref_steps``, ``control_timestep``, ``walker_version``, ``action_noise``;
+* ``rollouts/<i>`` groups with datasets ``proprio`` (L, P) float32 (proprioception
+  x_t flattened in ``proprio_keys`` order), ``reference`` (L, R) float32 (the
+  ``reference`` observation: x_{t+1:t+k} relative to x_t), ``action`` (L, 56)
+  float32 (noiseless expert action a_t, absolute controls), ``applied_action``
+  (L, 56) (with noise) and ``reward`` (L,); attributes ``snippet``,
+  ``start_step``, ``terminated``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from baselines.mocap.clip import Clip
+from baselines.stage1.config import Stage1Config
+from baselines.stage1.io import atomic_path
+from baselines.stage1.tracking_env import REFERENCE_KEY
+
+FORMAT = "humanoid-football/stage1-rollouts/1"
+
+
+@dataclass
+class Rollout:
+    snippet: str
+    start_step: int
+    terminated: bool
+    proprio: np.ndarray
+    reference: np.ndarray
+    action: np.ndarray
+    applied_action: np.ndarray
+    reward: np.ndarray
+
+
+def rollout_expert(model, env, episodes: int, noise: float, rng: np.random.Generator,
+                   seed: int = 0) -> list[Rollout]:
+    """Noisy rollouts of one expert in its (residual, flat) expert env from random starts."""
+    flat, base = env.env, env.unwrapped
+    out = []
+    for k in range(episodes):
+        obs, _ = base.reset(seed=seed + k)
+        start = base.step_index
+        rows: dict[str, list] = {n: [] for n in ("proprio", "reference", "action", "applied",
+                                                 "reward")}
+        terminated = False
+        while True:
+            flat_obs = flat.observation(obs)
+            residual = model.predict(flat_obs, deterministic=True)[0]
+            action = env.action(residual)
+            applied = np.clip(action + noise * rng.standard_normal(action.shape), -1.0, 1.0)
+            rows["proprio"].append(flat_obs[: -obs[REFERENCE_KEY].size])
+            rows["reference"].append(obs[REFERENCE_KEY])
+            rows["action"].append(action)
+            rows["applied"].append(applied)
+            obs, reward, terminated, truncated, _ = base.step(applied)
+            rows["reward"].append(reward)
+            if terminated or truncated:
+                break
+        out.append(Rollout(base.clips[base.clip_index].name, start, bool(terminated),
+                           *(np.asarray(rows[n], dtype=np.float32)
+                             for n in ("proprio", "reference", "action", "applied", "reward"))))
+    return out
+
+
+def write_rollouts(path: str | Path, rollouts: list[Rollout], base_env, noise: float) -> None:
+    """Writes rollouts in the format of the module docstring, atomically."""
+    import h5py
+
+    keys = list(base_env.proprio_keys)
+    sizes = [int(np.prod(base_env.observation_space[k].shape)) for k in keys]
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs.update({
+                "format": FORMAT, "proprio_keys": json.dumps(keys),
+                "proprio_sizes": json.dumps(sizes),
+                "reference_dim": int(base_env.observation_space[REFERENCE_KEY].shape[0]),
+                "ref_steps": json.dumps([int(s) for s in base_env.ref_steps]),
+                "control_timestep": float(base_env.control_timestep),
+                "walker_version": base_env.walker_version, "action_noise": float(noise)})
+            group = f.create_group("rollouts")
+            for i, r in enumerate(rollouts):
+                g = group.create_group(str(i))
+                for name in ("proprio", "reference", "action", "applied_action", "reward"):
+                    g.create_dataset(name, data=getattr(r, name), compression="gzip")
+                g.attrs.update({"snippet": r.snippet, "start_step": r.start_step,
+                                "terminated": r.terminated})
+
+
+def read_rollouts(path: str | Path) -> tuple[dict, list[Rollout]]:
+    """(root attributes, rollouts) of a file written by :func:`write_rollouts`."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        attrs = dict(f.attrs)
+        if attrs.get("format") != FORMAT:
+            raise ValueError(f"{path}: not a Stage 1 rollout file (format {attrs.get('format')!r})")
+        for key in ("proprio_keys", "proprio_sizes", "ref_steps"):
+            attrs[key] = json.loads(attrs[key])
+        rollouts = []
+        for name in sorted(f["rollouts"], key=int):
+            g = f["rollouts"][name]
+            rollouts.append(Rollout(str(g.attrs["snippet"]), int(g.attrs["start_step"]),
+                                    bool(g.attrs["terminated"]),
+                                    *(np.asarray(g[n]) for n in ("proprio", "reference", "action",
+                                                                 "applied_action", "reward"))))
+    return attrs, rollouts
+
+
+def collect(snippets: list[Clip], cfg: Stage1Config, experts_dir: str | Path,
+            out_path: str | Path) -> list[Rollout]:
+    """Rolls out every snippet's expert ``cfg.rollout.rollouts_per_expert`` times."""
+    from tqdm import tqdm
+
+    from baselines.stage1.experts import load_expert, make_env
+
+    rng = np.random.default_rng(cfg.seed)
+    rollouts: list[Rollout] = []
+    env = None
+    for i, snippet in enumerate(tqdm(snippets, desc="rollouts", unit="expert")):
+        env = make_env(snippet, cfg)
+        model = load_expert(experts_dir, snippet.name)
+        rollouts += rollout_expert(model, env, cfg.rollout.rollouts_per_expert,
+                                   cfg.rollout.action_noise, rng, seed=cfg.seed + 1000 * i)
+    write_rollouts(out_path, rollouts, env.unwrapped, cfg.rollout.action_noise)
+    return rollouts

@@ -1,0 +1,224 @@
+"""NPMP latent actions: the agent acts with a 60-d motor intention z_t (paper, Section 3.2).
+
+"football agents are trained to produce 60-dimension continuous latent motor
+intentions, z_t, that are fed into the fixed low-level policy, together with
+the proprioception input x". The frozen decoder pi(a_t | x_t, z_t) of Stage 1
+(``baselines.npmp``; file format in ``baselines/npmp/export.py``) maps the
+current proprioception and z_t to the 56 joint controls.
+
+The decoder runs in NumPy from the safetensors file, so these wrappers need
+neither torch nor a GPU (``safetensors`` is imported on first load). The
+action space is ``Box(-inf, inf, (latent_size,))``: its ``sample()`` draws from
+N(0, I), the stationary marginal of the AR(1) latent prior.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+DECODER_FORMAT = "humanoid-football/npmp-decoder/1"
+
+
+class NPMPDecoder:
+    """The frozen decoder MLP (ELU hidden layers, tanh output) in NumPy, batched."""
+
+    def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], proprio_mean: np.ndarray,
+                 proprio_std: np.ndarray, metadata: Mapping[str, Any]):
+        self.layers = [(w.astype(np.float32).T.copy(), b.astype(np.float32)) for w, b in layers]
+        self.proprio_mean = proprio_mean.astype(np.float32)
+        self.proprio_inv_std = (1.0 / proprio_std).astype(np.float32)
+        self.metadata = dict(metadata)
+        self.latent_size = int(metadata["latent_size"])
+        self.action_size = int(metadata["action_size"])
+        self.proprio_keys = tuple(metadata["proprio_keys"])
+        self.proprio_sizes = tuple(int(s) for s in metadata["proprio_sizes"])
+
+    @classmethod
+    def load(cls, path: str | Path) -> NPMPDecoder:
+        """Reads ``decoder.safetensors`` (metadata from its header)."""
+        from safetensors import safe_open
+
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"NPMP decoder {path} not found")
+        with safe_open(str(path), framework="numpy") as f:
+            header = f.metadata() or {}
+            if "npmp" not in header:
+                raise ValueError(f"{path} has no 'npmp' metadata; not an NPMP decoder file")
+            metadata = json.loads(header["npmp"])
+            if metadata.get("format") != DECODER_FORMAT:
+                raise ValueError(f"{path}: decoder format {metadata.get('format')!r}, "
+                                 f"expected {DECODER_FORMAT!r}")
+            n = len(metadata["hidden"]) + 1
+            layers = [(f.get_tensor(f"layers.{i}.weight"), f.get_tensor(f"layers.{i}.bias"))
+                      for i in range(n)]
+            mean, std = f.get_tensor("proprio_mean"), f.get_tensor("proprio_std")
+        return cls(layers, mean, std, metadata)
+
+    def flatten(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Proprioception of one observation dict in the decoder's key order (P,)."""
+        return np.concatenate([np.ravel(observation[k]) for k in self.proprio_keys])
+
+    def __call__(self, proprio: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Controls (B, A) in [-1, 1] from proprioception (B, P) and latents (B, Z)."""
+        h = np.concatenate([(np.asarray(proprio, np.float32) - self.proprio_mean)
+                            * self.proprio_inv_std, np.asarray(z, np.float32)], axis=-1)
+        for i, (w, b) in enumerate(self.layers):
+            h = h @ w + b
+            if i < len(self.layers) - 1:
+                h = np.where(h > 0, h, np.expm1(np.minimum(h, 0.0)))  # ELU
+        return np.tanh(h)
+
+    # ------------------------------------------------------------ validation
+    def check_env(self, walker_version: str | None, control_timestep: float | None,
+                  observation_space: spaces.Space, where: str) -> None:
+        """Raises ``ValueError`` when the env does not match the decoder's metadata."""
+        meta = self.metadata
+        if walker_version is None or control_timestep is None:
+            raise ValueError(f"{where}: cannot tell the env's walker version / control timestep; "
+                             "pass walker_version= and control_timestep= to the wrapper")
+        if str(walker_version) != str(meta["walker_version"]):
+            raise ValueError(f"{where}: decoder trained for walker version "
+                             f"{meta['walker_version']!r}, env uses {walker_version!r}")
+        if abs(float(control_timestep) - float(meta["control_timestep"])) > 1e-9:
+            raise ValueError(f"{where}: decoder trained at control timestep "
+                             f"{meta['control_timestep']} s, env steps {control_timestep} s")
+        if not isinstance(observation_space, spaces.Dict):
+            raise ValueError(f"{where}: needs a Dict observation with the proprioception keys "
+                             f"(got {type(observation_space).__name__}; disable flattening)")
+        for key, size in zip(self.proprio_keys, self.proprio_sizes):
+            if key not in observation_space.spaces:
+                raise ValueError(f"{where}: observation lacks proprioception key {key!r}")
+            got = int(np.prod(observation_space[key].shape))
+            if got != size:
+                raise ValueError(f"{where}: observation {key!r} has size {got}, decoder "
+                                 f"expects {size}")
+
+
+def _find(obj: Any, names: tuple[str, ...]) -> Any:
+    """First attribute found on ``obj``, ``obj.scene``, ``obj.game.scene`` (env conventions)."""
+    for holder in (obj, getattr(obj, "scene", None),
+                   getattr(getattr(obj, "game", None), "scene", None)):
+        if holder is None:
+            continue
+        for name in names:
+            value = getattr(holder, name, None)
+            if value is not None:
+                return value
+    return None
+
+
+def env_spec(env: Any) -> tuple[str | None, float | None]:
+    """(walker version, control timestep) an env declares, or None where it does not."""
+    base = getattr(env, "unwrapped", env)
+    return _find(base, ("walker_version",)), _find(base, ("control_timestep",))
+
+
+def _latent_space(decoder: NPMPDecoder) -> spaces.Box:
+    return spaces.Box(-np.inf, np.inf, (decoder.latent_size,), np.float32)
+
+
+class NPMPLatentAction(gym.Wrapper):
+    """Gymnasium wrapper: actions become latents z (Box(latent_size)) decoded to 56 controls.
+
+    Args:
+      env: a Gymnasium env with a Dict observation containing the decoder's
+        proprioception keys and a Box(56) action space (drills, ``HumanoidFootball-v0``).
+      decoder: path of ``decoder.safetensors`` or a loaded :class:`NPMPDecoder`.
+      walker_version, control_timestep: override what the env declares.
+
+    ``info["npmp_action"]`` holds the decoded controls of the step.
+    """
+
+    def __init__(self, env: gym.Env, decoder: str | Path | NPMPDecoder,
+                 walker_version: str | None = None, control_timestep: float | None = None):
+        super().__init__(env)
+        self.decoder = decoder if isinstance(decoder, NPMPDecoder) else NPMPDecoder.load(decoder)
+        version, dt = env_spec(env)
+        self.decoder.check_env(walker_version or version, control_timestep or dt,
+                               env.observation_space, type(env.unwrapped).__name__)
+        if env.action_space.shape != (self.decoder.action_size,):
+            raise ValueError(f"env action shape {env.action_space.shape}, decoder outputs "
+                             f"({self.decoder.action_size},)")
+        self.action_space = _latent_space(self.decoder)
+        self._proprio: np.ndarray | None = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._proprio = self.decoder.flatten(obs)
+        return obs, info
+
+    def step(self, action):
+        if self._proprio is None:
+            raise RuntimeError("call reset() before step()")
+        z = np.asarray(action, dtype=np.float32).reshape(1, -1)
+        if z.shape[1] != self.decoder.latent_size or not np.isfinite(z).all():
+            raise ValueError(f"latent action must be finite with shape "
+                             f"({self.decoder.latent_size},), got {np.shape(action)}")
+        controls = self.decoder(self._proprio[None], z)[0]
+        obs, reward, terminated, truncated, info = self.env.step(controls)
+        self._proprio = self.decoder.flatten(obs)
+        info = dict(info, npmp_action=controls)
+        return obs, reward, terminated, truncated, info
+
+
+class NPMPLatentActionParallel:
+    """PettingZoo ParallelEnv wrapper: every agent acts with a latent; one batched decode per step.
+
+    Wraps ``football_env.parallel_env(...)`` (Dict observations). Attributes not
+    defined here are forwarded to the wrapped env.
+    """
+
+    def __init__(self, env: Any, decoder: str | Path | NPMPDecoder,
+                 walker_version: str | None = None, control_timestep: float | None = None):
+        self.env = env
+        self.decoder = decoder if isinstance(decoder, NPMPDecoder) else NPMPDecoder.load(decoder)
+        version, dt = env_spec(env)
+        for agent in env.possible_agents:
+            self.decoder.check_env(walker_version or version, control_timestep or dt,
+                                   env.observation_space(agent), f"agent {agent}")
+            if env.action_space(agent).shape != (self.decoder.action_size,):
+                raise ValueError(f"agent {agent}: action shape {env.action_space(agent).shape}")
+        self._space = _latent_space(self.decoder)
+        self._proprio: dict[str, np.ndarray] = {}
+        self.metadata = env.metadata
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "env":
+            raise AttributeError(name)
+        return getattr(self.env, name)
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._space
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self.env.observation_space(agent)
+
+    def _remember(self, observations: Mapping[str, Mapping[str, np.ndarray]]) -> None:
+        self._proprio = {a: self.decoder.flatten(o) for a, o in observations.items()}
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        observations, infos = self.env.reset(seed=seed, options=options)
+        self._remember(observations)
+        return observations, infos
+
+    def step(self, actions: Mapping[str, np.ndarray]):
+        agents = list(actions)
+        missing = [a for a in agents if a not in self._proprio]
+        if missing:
+            raise ValueError(f"no current observation for agents {missing}; call reset()")
+        z = np.stack([np.asarray(actions[a], np.float32).reshape(-1) for a in agents])
+        if z.shape[1] != self.decoder.latent_size or not np.isfinite(z).all():
+            raise ValueError(f"latent actions must be finite with shape "
+                             f"({self.decoder.latent_size},)")
+        controls = self.decoder(np.stack([self._proprio[a] for a in agents]), z)
+        out = self.env.step({a: c for a, c in zip(agents, controls)})
+        self._remember(out[0])
+        return out
