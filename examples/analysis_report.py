@@ -12,7 +12,8 @@ import argparse
 from pathlib import Path
 
 import football_env
-from baselines.analysis.recorder import RecordingWrapper, play_episode, random_policy
+from baselines.analysis.policies import random_policy
+from baselines.analysis.recorder import RecordingWrapper, play_episode
 from baselines.analysis.report import write_report
 
 

@@ -12,15 +12,17 @@ from baselines.analysis.recording import load_recording
 
 def _record(args: argparse.Namespace) -> None:
     import football_env
+    from baselines.analysis.policies import POLICIES
     from baselines.analysis.recorder import RecordingWrapper, play_episode
 
-    env = football_env.parallel_env(team_size=args.team_size, time_limit=args.time_limit)
+    kwargs = {"team_size": args.team_size, "time_limit": args.time_limit, "walker": args.walker}
+    env = football_env.parallel_env(**kwargs)
     out = Path(args.out)
-    metadata = {"teams": {"home": "home", "away": "away"}, "policy": "random",
-                "env": {"team_size": args.team_size, "time_limit": args.time_limit}}
+    metadata = {"teams": {"home": "home", "away": "away"}, "policy": args.policy,
+                "env": kwargs}
     wrapper = RecordingWrapper(env, out.parent, prefix=f".{out.stem}", metadata=metadata)
     try:
-        path = play_episode(wrapper, seed=args.seed)
+        path = play_episode(wrapper, POLICIES[args.policy], seed=args.seed)
     finally:
         wrapper.close()
     if path is None:
@@ -63,11 +65,14 @@ def main(argv: Sequence[str] | None = None) -> None:
                    help="minimum pass range (m) for receiver OBSO (paper: 15; appendix: 5)")
     p.set_defaults(fn=_report)
 
-    p = sub.add_parser("record", help="play and record one match with random players")
+    p = sub.add_parser("record", help="play and record one match with scripted players")
     p.add_argument("--out", required=True, help="recording file (.npz)")
     p.add_argument("--team-size", type=int, default=2)
     p.add_argument("--time-limit", type=float, default=45.0)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--walker", choices=("humanoid", "boxhead"), default="humanoid")
+    p.add_argument("--policy", choices=("random", "chase"), default="random",
+                   help="chase: run at the ball and kick it (boxhead only)")
     p.set_defaults(fn=_record)
 
     p = sub.add_parser("video", help="render a recording to mp4")

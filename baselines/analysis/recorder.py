@@ -8,12 +8,13 @@ episode. Works for any policy: the recorder only reads the env, never the learne
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from baselines.analysis.policies import Policy, random_policy
 from baselines.analysis.recording import PITCH_FIELDS, Recording, save_recording
 
 _STATE_KEYS = ("ball_pos", "ball_vel", "player_pos", "player_vel", "player_quat", "fallen",
@@ -144,15 +145,6 @@ class RecordingWrapper:
     def close(self) -> None:
         self.finish()
         self.env.close()
-
-
-Policy = Callable[[str, Any, Any], Any]
-"""``policy(agent, observation, action_space) -> action``."""
-
-
-def random_policy(agent: str, observation: Any, action_space: Any) -> Any:
-    """Uniformly random actions (the ``record`` command's default)."""
-    return action_space.sample()
 
 
 def play_episode(env: RecordingWrapper, policy: Policy = random_policy,

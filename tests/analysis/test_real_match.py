@@ -10,6 +10,7 @@ football_env = pytest.importorskip("football_env")
 if not hasattr(football_env, "parallel_env"):
     pytest.skip("football_env.parallel_env not available yet", allow_module_level=True)
 
+from baselines.analysis import events  # noqa: E402
 from baselines.analysis import statistics as st  # noqa: E402
 from baselines.analysis.cli import main  # noqa: E402
 from baselines.analysis.recorder import RecordingWrapper, play_episode  # noqa: E402
@@ -49,8 +50,27 @@ def test_territory_agrees_with_the_env_reward_channel(match_file) -> None:
     assert ours[1] == pytest.approx(channel[:, 2].mean(), abs=0.05)
 
 
-def test_whole_report_runs_on_a_real_match(match_file, tmp_path) -> None:
-    md = write_report([match_file, match_file], tmp_path / "report", nx=24)
+@pytest.fixture(scope="module")
+def chase_file(tmp_path_factory) -> str:
+    out = tmp_path_factory.mktemp("chase") / "chase.npz"
+    main(["record", "--out", str(out), "--time-limit", "6", "--seed", "3", "--walker",
+          "boxhead", "--policy", "chase"])
+    return str(out)
+
+
+def test_ball_chasers_crowd_the_ball(chase_file) -> None:
+    # scripted chasers behave like the paper's early-training agents: everyone at the ball
+    rec = load_recording(chase_file)
+    assert len(events.touches(rec)) > 0 and rec.touch.any()
+    # (the team kicking off near the ball gets there first in this short match)
+    assert st.close_to_ball(rec).max() > 0.3
+    assert st.ball_crowding(rec).max() > 0.1
+    assert np.nanmin(st.division_of_labour(rec)) < 0.5
+    assert np.all(st.upright(rec) == 1.0)  # a BoxHead never falls
+
+
+def test_whole_report_runs_on_a_real_match(match_file, chase_file, tmp_path) -> None:
+    md = write_report([match_file, chase_file], tmp_path / "report", nx=24)
     text = md.read_text()
     for stat in STATISTICS:
         assert stat.title in text
