@@ -170,11 +170,16 @@ class DrillEnv(gym.Env):
         return self.scene.ball_pos()[:2].copy()
 
     def egocentric(self, points_xy: np.ndarray) -> np.ndarray:
-        """World points (k, 2) as (k, 2) offsets in the player's root frame (m)."""
+        """Ground points (k, 2) (z = 0) as (k, 3) offsets in the player's root frame (m).
+
+        Three components, like ``ball_ego_position``: the CMU humanoid's root frame has
+        its forward axis out of the horizontal plane, so a 2-d projection would lose it.
+        """
         s = self.scene
         xmat = s.data.xmat[s.root_body[:1]].reshape(1, 3, 3)
-        delta = np.atleast_2d(points_xy) - s.player_pos()[0, :2]
-        return _to_ego(delta[None], xmat)[0]
+        points = np.atleast_2d(points_xy)
+        world = np.concatenate([points, np.zeros((len(points), 1))], axis=1)
+        return _to_ego((world - s.player_pos()[0])[None], xmat)[0]
 
     def place_player_near(self, rng: np.random.Generator, centre: np.ndarray,
                           distance: tuple[float, float]) -> None:

@@ -14,7 +14,7 @@ Channels (appendix "Shaping Rewards", Kick-to-target):
   environment reward and the fitness, every step;
 * ``velocity_player_to_ball``, ``velocity_ball_to_target``: shaping (m/s).
 
-Observation: proprioception, football's ball keys, ``target_ego_position`` (2,) (player
+Observation: proprioception, football's ball keys, ``target_ego_position`` (3,) (player
 root frame, m) and ``window_remaining`` (1,) (seconds left to touch the ball, 0 once
 closed). A prior sees proprioception and the ball. Configuration:
 ``drills.config.KickToTargetConfig``.
