@@ -18,8 +18,7 @@ def _record(args: argparse.Namespace) -> None:
     kwargs = {"team_size": args.team_size, "time_limit": args.time_limit, "walker": args.walker}
     env = football_env.parallel_env(**kwargs)
     out = Path(args.out)
-    metadata = {"teams": {"home": "home", "away": "away"}, "policy": args.policy,
-                "env": kwargs}
+    metadata = {"teams": {"home": "home", "away": "away"}, "policy": args.policy}
     wrapper = RecordingWrapper(env, out.parent, prefix=f".{out.stem}", metadata=metadata)
     try:
         path = play_episode(wrapper, POLICIES[args.policy], seed=args.seed)
@@ -39,9 +38,14 @@ def _report(args: argparse.Namespace) -> None:
 
 
 def _video(args: argparse.Namespace) -> None:
-    from baselines.analysis.video import write_video
+    from baselines.analysis.video import make_render_env, write_video
 
-    print(write_video(load_recording(args.recording), args.out, stride=args.stride))
+    rec = load_recording(args.recording)
+    env = make_render_env(rec, render_width=args.width, render_height=args.height)
+    try:
+        print(write_video(rec, args.out, env=env, stride=args.stride))
+    finally:
+        env.close()
 
 
 def _info(args: argparse.Namespace) -> None:
@@ -79,6 +83,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("recording")
     p.add_argument("--out", required=True)
     p.add_argument("--stride", type=int, default=1, help="render every n-th step")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
     p.set_defaults(fn=_video)
 
     p = sub.add_parser("info", help="summary of a recording file")

@@ -89,6 +89,14 @@ class RecordingBuilder:
         )
 
 
+def env_config(env: Any) -> dict[str, Any]:
+    """The env's constructor settings that are plain JSON values (walker, team size, ...), so
+    a replay can rebuild a matching env. Reads ``env.config`` if the env offers it."""
+    raw = getattr(env, "config", None) or getattr(env, "_kwargs", None) or {}
+    return {k: v for k, v in dict(raw).items()
+            if isinstance(v, (str, int, float, bool)) or v is None}
+
+
 class RecordingWrapper:
     """Wraps a football parallel env; writes each finished episode to ``out_dir``.
 
@@ -116,7 +124,7 @@ class RecordingWrapper:
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         self.finish()
         obs, infos = self.env.reset(seed=seed, options=options)
-        metadata = {**self.metadata, "seed": seed}
+        metadata = {"env": env_config(self.env), **self.metadata, "seed": seed}
         self._builder = RecordingBuilder(self.env.possible_agents, self._team_size(),
                                          self.env.control_timestep, metadata, self.record_qpos)
         self._builder.add(self.env.match_state(), self.env.pitch())

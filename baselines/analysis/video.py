@@ -12,12 +12,18 @@ import numpy as np
 
 from baselines.analysis.recording import Recording
 
+REPLAY_SETTINGS = ("walker", "walker_version")
+
 
 def make_render_env(rec: Recording, **kwargs: Any) -> Any:
-    """A football env able to render ``rec``'s configurations (``render_mode='rgb_array'``)."""
+    """A football env able to render ``rec``'s configurations (``render_mode='rgb_array'``),
+    with the walker recorded in ``metadata['env']``; ``kwargs`` go to ``parallel_env``."""
     import football_env
 
-    env = football_env.parallel_env(team_size=rec.team_size, render_mode="rgb_array", **kwargs)
+    recorded = rec.metadata.get("env", {})
+    settings = {k: recorded[k] for k in REPLAY_SETTINGS if k in recorded}
+    env = football_env.parallel_env(**{"team_size": rec.team_size, **settings,
+                                       "render_mode": "rgb_array", **kwargs})
     env.reset(seed=int(rec.metadata.get("seed") or 0))
     return env
 

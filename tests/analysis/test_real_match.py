@@ -114,3 +114,15 @@ def test_play_episode_writes_one_file(tmp_path) -> None:
         env.close()
     assert path is not None and path.name == "ep_0000.npz"
     assert load_recording(path).n_steps == 11
+
+
+def test_video_command_rebuilds_the_recorded_walker(tmp_path) -> None:
+    rec_path, video = tmp_path / "box.npz", tmp_path / "box.mp4"
+    main(["record", "--out", str(rec_path), "--time-limit", "0.03", "--walker", "boxhead",
+          "--policy", "chase"])
+    assert load_recording(rec_path).metadata["env"]["walker"] == "boxhead"
+    main(["video", str(rec_path), "--out", str(video), "--width", "32", "--height", "24"])
+    import imageio.v2 as imageio
+
+    frames = imageio.mimread(video)
+    assert len(frames) == 2 and frames[0].shape == (24, 32, 3)
