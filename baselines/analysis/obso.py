@@ -64,15 +64,15 @@ class TransitionModel:
 
 @dataclass(frozen=True)
 class ScoreModel:
-    """P(goal | a touch at distance d from the attacked goal), binned."""
+    """P(goal | a touch at distance d from the attacked goal): per-bin estimates, linearly
+    interpolated between bin centres (constant beyond the first and last centre)."""
 
     edges: np.ndarray
     probability: np.ndarray
 
     def __call__(self, distance: np.ndarray) -> np.ndarray:
-        idx = np.clip(np.searchsorted(self.edges, distance, side="right") - 1, 0,
-                      len(self.probability) - 1)
-        return self.probability[idx]
+        centres = (self.edges[:-1] + self.edges[1:]) / 2
+        return np.interp(distance, centres, self.probability)
 
 
 def prior_score(distance: np.ndarray) -> np.ndarray:
