@@ -11,7 +11,7 @@ Channels (appendix "Shaping Rewards", Dribble):
 Observation: proprioception, football's ball keys (``ball_ego_position``,
 ``ball_ego_linear_velocity``, ``ball_ego_angular_velocity``: (3,), player root frame,
 m, m/s, rad/s), ``target_ego_position`` (3,) and ``target_future_ego_positions``
-(K, 3) (player root frame, m). A prior sees proprioception and the ball.
+(3K,) (K points flattened; player root frame, m). A prior sees proprioception and the ball.
 Configuration: ``drills.config.DribbleConfig``.
 """
 

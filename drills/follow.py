@@ -11,7 +11,7 @@ Observation: proprioception (football's keys) plus
 key                             shape   frame        unit
 =============================== ======= ============ ====
 ``target_ego_position``         (3,)    player root  m
-``target_future_ego_positions`` (K, 3)  player root  m
+``target_future_ego_positions`` (3K,)   player root  m
 =============================== ======= ============ ====
 
 with K = ``len(future_steps)`` (default 5: 0.3 to 1.5 s ahead). A prior sees

@@ -5,7 +5,9 @@ The target moves on the ground at a fixed velocity whose heading (uniform) and s
 inside the field shrunk by ``field_margin``: the start is uniform over the positions that
 allow it, and a path too long for the field (small sampled pitches) is slowed down along
 its heading until it fits. The agent observes the target now and at ``future_steps``
-control steps ahead, egocentrically, "so that the agent can anticipate".
+control steps ahead, egocentrically, "so that the agent can anticipate"; the K future
+points are flattened row by row into one (3K,) vector (x1, y1, z1, x2, ...), the 1-d
+layout Stable-Baselines3 expects.
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ class MovingTargetDrill(DrillEnv):
         return {
             "target_ego_position": self.egocentric(self.target_position())[0],
             "target_future_ego_positions": self.egocentric(
-                self.target_position(self.step_count + self.future_steps)),
+                self.target_position(self.step_count + self.future_steps)).ravel(),
         }
 
     def _info(self) -> dict:

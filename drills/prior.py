@@ -37,7 +37,11 @@ def prior_observation_keys(env: str | gym.Env) -> tuple[str, ...]:
 
 
 class PriorObservation(gym.ObservationWrapper):
-    """Reduces a drill's ``Dict`` observation to ``prior_observation_keys`` (same order)."""
+    """Reduces a drill's ``Dict`` observation to ``prior_observation_keys``.
+
+    The space (and each observation) is ordered as gymnasium's ``Dict`` orders keys
+    (sorted), like the full drill and football spaces, so flattening agrees across them.
+    """
 
     def __init__(self, env: gym.Env):
         super().__init__(env)
@@ -46,4 +50,4 @@ class PriorObservation(gym.ObservationWrapper):
             {k: env.observation_space[k] for k in self.keys})
 
     def observation(self, observation: dict) -> dict:
-        return {k: observation[k] for k in self.keys}
+        return {k: observation[k] for k in self.observation_space.spaces}

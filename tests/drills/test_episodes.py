@@ -121,7 +121,8 @@ def test_follow_target_observations_are_egocentric(follow):
         np.linalg.norm([1.0, 5.0, 0.0] - root), rel=1e-5)
     future = np.array([1.0, 5.0]) + np.outer(np.array([10, 20, 30, 40, 50]) * 0.03, [1.0, 0.0])
     future = np.concatenate([future, np.zeros((5, 1))], axis=1)
-    np.testing.assert_allclose(obs["target_future_ego_positions"], (future - root) @ xmat,
+    np.testing.assert_allclose(obs["target_future_ego_positions"].reshape(5, 3),
+                               (future - root) @ xmat,
                                rtol=1e-5, atol=1e-6)
     # Facing +y with the target 3 m ahead: mostly along the root's forward (local z) axis,
     # nothing sideways (local x); the root's slight pitch mixes in its 1.3 m height.
