@@ -102,14 +102,19 @@ class NPMPDecoder:
                                  f"expects {size}")
 
 
-def _find(obj: Any, names: tuple[str, ...]) -> Any:
-    """First attribute found on ``obj``, ``obj.scene``, ``obj.game.scene`` (env conventions)."""
-    for holder in (obj, getattr(obj, "scene", None),
-                   getattr(getattr(obj, "game", None), "scene", None)):
-        if holder is None:
-            continue
-        for name in names:
-            value = getattr(holder, name, None)
+#: Attributes through which envs of this suite reach their scene (drills, football, wrappers).
+_HOLDERS = ("scene", "game", "football", "env")
+
+
+def _find(obj: Any, name: str, depth: int = 3) -> Any:
+    """``obj.<name>``, else searched through ``_HOLDERS`` (e.g. ``env.game.scene.<name>``)."""
+    value = getattr(obj, name, None)
+    if value is not None or depth == 0:
+        return value
+    for holder in _HOLDERS:
+        inner = getattr(obj, holder, None)
+        if inner is not None and inner is not obj:
+            value = _find(inner, name, depth - 1)
             if value is not None:
                 return value
     return None
@@ -118,7 +123,7 @@ def _find(obj: Any, names: tuple[str, ...]) -> Any:
 def env_spec(env: Any) -> tuple[str | None, float | None]:
     """(walker version, control timestep) an env declares, or None where it does not."""
     base = getattr(env, "unwrapped", env)
-    return _find(base, ("walker_version",)), _find(base, ("control_timestep",))
+    return _find(base, "walker_version"), _find(base, "control_timestep")
 
 
 def _latent_space(decoder: NPMPDecoder) -> spaces.Box:

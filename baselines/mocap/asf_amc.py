@@ -46,7 +46,8 @@ class Skeleton:
 
 def _lines(path: str | Path) -> list[str]:
     text = Path(path).read_text(encoding="latin-1")
-    return [ln.strip() for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    lines = (ln.strip() for ln in text.splitlines())
+    return [ln for ln in lines if ln and not ln.startswith("#")]
 
 
 def parse_asf(path: str | Path) -> Skeleton:

@@ -63,7 +63,7 @@ def quat_slerp(q0: np.ndarray, q1: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 def resample_qpos(qpos: np.ndarray, source_dt: float, target_dt: float) -> np.ndarray:
-    """Resamples a qpos trajectory: linear for positions and angles, slerp for the root quaternion."""
+    """Resamples qpos: linear for positions and angles, slerp for the root quaternion."""
     T = len(qpos)
     duration = (T - 1) * source_dt
     times = np.arange(0.0, duration + 1e-9, target_dt)

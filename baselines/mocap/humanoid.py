@@ -61,7 +61,7 @@ class HumanoidKinematics:
 
     # ---------------------------------------------------------------- controls
     def pose_to_ctrl(self, joints: np.ndarray) -> np.ndarray:
-        """Joint targets (..., 56) in actuator order to [-1, 1] controls (``cmu_pose_to_actuation``)."""
+        """Joint targets (..., 56), actuator order, to [-1, 1] controls (``cmu_pose_to_actuation``)."""
         lo, hi = self.joint_range[:, 0], self.joint_range[:, 1]
         return (2.0 * np.asarray(joints) - (hi + lo)) / (hi - lo)
 
@@ -84,7 +84,7 @@ class HumanoidKinematics:
         return d
 
     def lowest_point(self, data: mujoco.MjData, geoms: np.ndarray) -> float:
-        """Lowest world z over ``geoms`` (spheres, capsules, boxes, ellipsoids; others by rbound)."""
+        """Lowest world z over ``geoms`` (sphere, capsule, box, ellipsoid; others by rbound)."""
         m = self.model
         z = data.geom_xpos[geoms, 2]
         size = m.geom_size[geoms]

@@ -39,7 +39,8 @@ class WindowSampler:
         if not rollouts:
             raise ValueError("no rollouts to train on")
         self.rollouts, self.window, self.rng = rollouts, window, rng
-        self.index = np.array([(i, t) for i, r in enumerate(rollouts) for t in range(len(r.action))])
+        self.index = np.array(
+            [(i, t) for i, r in enumerate(rollouts) for t in range(len(r.action))])
 
     def sample(self, batch: int) -> dict[str, torch.Tensor]:
         picks = self.index[self.rng.integers(len(self.index), size=batch)]

@@ -14,7 +14,7 @@ MOCAP_ENV = "HUMANOID_FOOTBALL_MOCAP"
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yields a temporary path next to ``path``; on success it replaces ``path`` (``os.replace``)."""
+    """Yields a temporary path next to ``path``; on success ``os.replace`` moves it there."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
@@ -28,7 +28,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 def default_mocap_dir() -> Path | None:
-    """``$HUMANOID_FOOTBALL_MOCAP``, else ``../shared/mocap/cmu`` next to the repository if present."""
+    """``$HUMANOID_FOOTBALL_MOCAP``, else ``../shared/mocap/cmu`` beside the repository if present."""
     env = os.environ.get(MOCAP_ENV)
     if env:
         return Path(env)

@@ -234,7 +234,8 @@ class TrackingEnv(gym.Env):
         terminated = bool(unstable or error > self.threshold)
         truncated = bool(not terminated and self.step_index >= self.final_step)
         obs = self._observe()
-        return obs, (0.0 if unstable else reward), terminated, truncated, self._info(error, channels)
+        info = self._info(error, channels)
+        return obs, (0.0 if unstable else reward), terminated, truncated, info
 
     def _info(self, error: float, channels: dict[str, float]) -> dict:
         return {"termination_error": error, "reward_channels": channels,

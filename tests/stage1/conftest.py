@@ -1,0 +1,22 @@
+"""Fixtures of the Stage 1 tests: the mocap folder and one kinematics model."""
+
+from __future__ import annotations
+
+import pytest
+
+from baselines.mocap import HumanoidKinematics
+from baselines.stage1.io import default_mocap_dir
+from football_env.scene import Scene
+
+
+@pytest.fixture(scope="session")
+def mocap_dir():
+    folder = default_mocap_dir()
+    if folder is None or not (folder / "02.asf").exists():
+        pytest.skip("CMU mocap clips not found (set HUMANOID_FOOTBALL_MOCAP)")
+    return folder
+
+
+@pytest.fixture(scope="session")
+def kin():
+    return HumanoidKinematics(Scene(1, 0))

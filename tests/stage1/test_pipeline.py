@@ -1,0 +1,49 @@
+"""The tiny Stage 1 pipeline end to end on two real CMU clips (about half a minute)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from baselines.stage1.cli import main
+from baselines.stage1.rollouts import read_rollouts
+
+
+def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
+    work = tmp_path / "stage1"
+    args = ["--tiny", "--workdir", str(work), "--mocap", str(mocap_dir)]
+    assert main(["all", *args]) == 0
+    out = capsys.readouterr().out
+    assert "mean fraction of snippet tracked" in out and "upright time ratio" in out
+    for name in ("clips.npz", "experts/02_01.zip", "experts/02_03.json", "rollouts.h5",
+                 "npmp/npmp.pt", "npmp/decoder.safetensors", "npmp/decoder.json",
+                 "evaluation.json"):
+        assert (work / name).exists(), name
+
+    attrs, rollouts = read_rollouts(work / "rollouts.h5")
+    assert len(rollouts) == 2 * 3 and attrs["walker_version"] == "2020"
+    assert sum(attrs["proprio_sizes"]) == rollouts[0].proprio.shape[1]
+    for r in rollouts:
+        assert len(r.action) == len(r.proprio) == len(r.reference) >= 1
+        assert np.all(np.abs(r.action) <= 1.0)
+        assert not np.allclose(r.action, r.applied_action)  # noise was applied
+
+    meta = json.loads((work / "npmp/decoder.json").read_text())
+    assert meta["latent_size"] == 60 and meta["control_timestep"] == 0.03
+    assert meta["proprio_keys"] == attrs["proprio_keys"]
+    evaluation = json.loads((work / "evaluation.json").read_text())
+    assert {r["split"] for r in evaluation["tracking"]} == {"train", "held-out"}
+    for row in evaluation["tracking"]:
+        assert 0.0 <= row["npmp_fraction"] <= 1.0 and 0.0 <= row["expert_fraction"] <= 1.0
+    assert set(evaluation["random"]) == {"random_latents", "random_joints"}
+
+    # Resuming: the budget is spent, so experts and NPMP are not retrained.
+    before = json.loads((work / "experts/02_01.json").read_text())["timesteps"]
+    mtime = (work / "npmp/npmp.pt").stat().st_mtime_ns
+    assert main(["track", *args]) == 0
+    assert json.loads((work / "experts/02_01.json").read_text())["timesteps"] == before
+    assert main(["distill", *args]) == 0
+    history = json.loads(__import__("torch").load(work / "npmp/npmp.pt",
+                                                  weights_only=True)["history"])
+    assert history[-1]["step"] == 150 and (work / "npmp/npmp.pt").stat().st_mtime_ns >= mtime
