@@ -61,7 +61,7 @@ class HumanoidKinematics:
 
     # ---------------------------------------------------------------- controls
     def pose_to_ctrl(self, joints: np.ndarray) -> np.ndarray:
-        """Joint targets (..., 56), actuator order, to [-1, 1] controls (``cmu_pose_to_actuation``)."""
+        """Joint targets (..., 56) to [-1, 1] controls (``cmu_pose_to_actuation``)."""
         lo, hi = self.joint_range[:, 0], self.joint_range[:, 1]
         return (2.0 * np.asarray(joints) - (hi + lo)) / (hi - lo)
 

@@ -28,7 +28,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 def default_mocap_dir() -> Path | None:
-    """``$HUMANOID_FOOTBALL_MOCAP``, else ``../shared/mocap/cmu`` beside the repository if present."""
+    """``$HUMANOID_FOOTBALL_MOCAP``, else ``../shared/mocap/cmu`` beside the repo if present."""
     env = os.environ.get(MOCAP_ENV)
     if env:
         return Path(env)
