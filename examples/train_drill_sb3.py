@@ -1,0 +1,156 @@
+"""Train a Stable-Baselines3 agent on a drill, checkpoint it, and evaluate it.
+
+The paper trains drill experts with MPO + PBT in the NPMP latent space (Section 3.3);
+this is the plain single-machine baseline on raw joint actions, meant as a working
+starting point and an API smoke test, not a reproduction.
+
+    python examples/train_drill_sb3.py --env HumanoidDribble-v0 --timesteps 2000000 \
+        --n-envs 8 --shaping velocity_player_to_ball=0.1
+    python examples/train_drill_sb3.py --smoke   # a few thousand steps, tiny network (CI)
+
+Writes ``<out>/model.zip`` (atomically: a temporary file, then a rename) every
+``--checkpoint-every`` steps and at the end, then prints the evaluation: mean episode
+return, the paper's fitness (sum of ``info["fitness"]``) and episode length.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+from tqdm import tqdm
+
+import drills
+
+ALGORITHMS = {"ppo": PPO, "sac": SAC}
+
+
+def save_atomically(model, path: Path) -> None:
+    """Writes ``path`` through a temporary file and a rename, so it is never half-written."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        model.save(f)
+    os.replace(tmp, path)
+
+
+class ProgressAndCheckpoint(BaseCallback):
+    """A tqdm bar over environment steps, and a checkpoint every ``every`` steps."""
+
+    def __init__(self, total: int, path: Path, every: int):
+        super().__init__()
+        self.total, self.path, self.every = total, path, every
+        self.bar: tqdm | None = None
+        self._last_saved = 0
+
+    def _on_training_start(self) -> None:
+        self.bar = tqdm(total=self.total, unit="step", desc="training", mininterval=2.0)
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.training_env.num_envs)
+        if self.num_timesteps - self._last_saved >= self.every:
+            save_atomically(self.model, self.path)
+            self._last_saved = self.num_timesteps
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.close()
+
+
+def make_env(env_id: str, shaping: dict[str, float], prior_view: bool, **overrides):
+    """Factory for ``make_vec_env``: the drill with shaping weights, optionally reduced."""
+    def factory() -> gym.Env:
+        env = gym.make(env_id, shaping_weights=shaping, **overrides)
+        return drills.PriorObservation(env) if prior_view else env
+    return factory
+
+
+def evaluate(model, env_fn, episodes: int, seed: int) -> dict[str, float]:
+    """Deterministic episodes: mean return, mean fitness, mean length."""
+    env = env_fn()
+    returns, fitness, lengths = [], [], []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k)
+        done, total, fit, steps = False, 0.0, 0.0, 0
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, info = env.step(action)
+            total, fit, steps = total + reward, fit + info["fitness"], steps + 1
+            done = terminated or truncated
+        returns.append(total), fitness.append(fit), lengths.append(steps)
+    env.close()
+    return {"return": float(np.mean(returns)), "fitness": float(np.mean(fitness)),
+            "length": float(np.mean(lengths))}
+
+
+def parse_shaping(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, _, weight = item.partition("=")
+        if not weight:
+            raise SystemExit(f"--shaping expects name=weight, got {item!r}")
+        out[name] = float(weight)
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--env", default="HumanoidDribble-v0", choices=sorted(drills.DRILLS))
+    parser.add_argument("--algo", default="ppo", choices=sorted(ALGORITHMS))
+    parser.add_argument("--timesteps", type=int, default=1_000_000)
+    parser.add_argument("--n-envs", type=int, default=1, help=">1 uses subprocess envs")
+    parser.add_argument("--shaping", nargs="*", default=[], metavar="CHANNEL=WEIGHT",
+                        help="shaping channels added to the reward")
+    parser.add_argument("--prior-view", action="store_true",
+                        help="observe only what a transferable drill prior sees")
+    parser.add_argument("--out", type=Path, default=Path("runs/drill_sb3"))
+    parser.add_argument("--checkpoint-every", type=int, default=100_000)
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--smoke", action="store_true",
+                        help="a few thousand steps with a tiny network (CI smoke test)")
+    args = parser.parse_args(argv)
+
+    overrides: dict = {}
+    algo_kwargs: dict = {}
+    if args.smoke:
+        args.timesteps, args.eval_episodes = 2048, 1
+        args.checkpoint_every = min(args.checkpoint_every, 1024)
+        overrides["time_limit"] = 3.0
+        algo_kwargs["policy_kwargs"] = {"net_arch": [16]}
+        if args.algo == "ppo":
+            algo_kwargs.update(n_steps=512 // args.n_envs, batch_size=128, n_epochs=2)
+        else:
+            algo_kwargs.update(learning_starts=256, batch_size=64, buffer_size=4096,
+                               train_freq=8)
+    env_fn = make_env(args.env, parse_shaping(args.shaping), args.prior_view, **overrides)
+    vec_cls = SubprocVecEnv if args.n_envs > 1 else DummyVecEnv
+    venv = make_vec_env(env_fn, n_envs=args.n_envs, seed=args.seed, vec_env_cls=vec_cls)
+    model = ALGORITHMS[args.algo]("MultiInputPolicy", venv, seed=args.seed, verbose=0,
+                                  device="cpu", **algo_kwargs)
+    path = args.out / "model.zip"
+    start = time.perf_counter()
+    model.learn(args.timesteps,
+                callback=ProgressAndCheckpoint(args.timesteps, path, args.checkpoint_every))
+    elapsed = time.perf_counter() - start
+    save_atomically(model, path)
+    venv.close()
+    print(f"trained {args.algo} on {args.env}: {model.num_timesteps} steps in {elapsed:.1f} s "
+          f"({model.num_timesteps / elapsed:.0f} steps/s); checkpoint {path}")
+    reloaded = ALGORITHMS[args.algo].load(path, device="cpu")
+    result = evaluate(reloaded, env_fn, args.eval_episodes, seed=10_000 + args.seed)
+    print(f"eval over {args.eval_episodes} episode(s): return {result['return']:.3f}, "
+          f"fitness {result['fitness']:.3f}, length {result['length']:.0f} steps")
+    return result
+
+
+if __name__ == "__main__":
+    main()
