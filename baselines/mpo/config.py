@@ -93,7 +93,7 @@ class MPOConfig:
     use_lstm: bool = True  # LSTM cores in policy and critic ("process history").
     lstm_size: int = 256
     policy_head_sizes: tuple[int, ...] = (256,)
-    critic_head_sizes: tuple[int, ...] = (256,)
+    critic_head_sizes: tuple[int, ...] = (256, 256)  # Action enters here; 1 layer is too weak.
     init_stddev: float = 0.7  # Acme's init_scale of the Gaussian head.
     min_stddev: float = 1e-6
 

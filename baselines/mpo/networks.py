@@ -182,7 +182,9 @@ class RecurrentTorso(nn.Module):
         z = torch.zeros(batch_size, self.lstm.hidden_size)
         return (z, z.clone())
 
-    def forward(self, obs: Observation, state: RecurrentState) -> tuple[torch.Tensor, RecurrentState]:
+    def forward(
+        self, obs: Observation, state: RecurrentState
+    ) -> tuple[torch.Tensor, RecurrentState]:
         """``obs`` is ``[T, B, ...]``; returns ``[T, B, out_dim]`` and the final state."""
         x = self.encoder(obs)
         if self.lstm is None:

@@ -1,4 +1,5 @@
-"""Retrace targets for several reward channels (Munos et al. 2016; appendix MPO "Policy Evaluation").
+"""Retrace targets for several reward channels (Munos et al. 2016; appendix MPO "Policy
+Evaluation").
 
 For every channel l with discount gamma_l, on a replayed sequence x_0, a_0, ..., x_T:
 

@@ -14,6 +14,7 @@ from baselines.mpo.distributions import (
     gaussian_log_prob,
     mixture_kl_estimate,
     mixture_kl_upper_bound,
+    mixture_log_prob,
 )
 from baselines.mpo.losses import DualVariables, e_step, inverse_softplus, mpo_policy_loss
 
@@ -132,10 +133,16 @@ def test_mixture_kl_upper_bound_holds() -> None:
     mean, std = torch.randn(batch, a_dim), torch.rand(batch, a_dim) + 0.3
     pm, ps = torch.randn(k, batch, a_dim) * 2, torch.rand(k, batch, a_dim) + 0.3
     beta = torch.softmax(torch.randn(k), 0)
-    estimate = mixture_kl_estimate(mean, std, pm, ps, beta, num_samples=20_000)
+    x = mean + std * torch.randn(20_000, batch, a_dim)
+    log_ratio = gaussian_log_prob(x, mean, std) - mixture_log_prob(
+        x, pm.unsqueeze(1), ps.unsqueeze(1), beta)
+    estimate, stderr = log_ratio.mean(0), log_ratio.std(0) / math.sqrt(x.shape[0])
     bound = mixture_kl_upper_bound(mean, std, pm, ps, beta)
-    assert torch.all(estimate <= bound + 0.02)
-    assert torch.all(estimate >= -0.02)  # KL is non-negative.
+    assert torch.all(estimate <= bound + 4 * stderr)
+    assert torch.all(estimate >= -4 * stderr)  # KL is non-negative.
+    # The library estimator agrees with this direct one.
+    lib = mixture_kl_estimate(mean, std, pm, ps, beta, num_samples=20_000)
+    assert torch.all((lib - estimate).abs() <= 8 * stderr)
     # Single component: the estimator recovers the analytic KL (bound is then tight).
     one = mixture_kl_estimate(mean, std, pm[:1], ps[:1], torch.ones(1), num_samples=20_000)
     torch.testing.assert_close(one, gaussian_kl(mean, std, pm[0], ps[0]), atol=0.1, rtol=0.03)
