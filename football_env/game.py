@@ -160,21 +160,20 @@ class FootballGame:
 
     def step(self, actions: np.ndarray) -> StepOutcome:
         """Advances one control step with ``actions`` (n, num_actuators) already validated."""
-        s, m, d = self.scene, self.scene.model, self.scene.data
+        s, d = self.scene, self.scene.data
         actions = np.clip(actions, self.action_low, self.action_high)
         d.ctrl[s.actuator_ids] = actions
         self.observations.prev_action[:] = actions
         warnings_before = sum(d.warning[w].number for w in _WARNINGS)
         self.contacts.begin_step()
-        goal = 0
-        # dm_control's legacy step: step2 then step1 per substep, so positions,
-        # contacts and sensors are current at the end of the control step.
-        for _ in range(s.n_substeps):
-            mujoco.mj_step2(m, d)
-            mujoco.mj_step1(m, d)
+        goals = []
+
+        def after_substep() -> None:
             self.contacts.after_substep()
-            if goal == 0:
-                goal = self._goal_detected()
+            goals.append(self._goal_detected())
+
+        s.step_physics(after_substep)
+        goal = next((g for g in goals if g), 0)
         self.contacts.end_step()
         self.step_count += 1
         unstable = (sum(d.warning[w].number for w in _WARNINGS) > warnings_before

@@ -218,6 +218,11 @@ class FootballParallelEnv(ParallelEnv):
         return self.game.match_state()
 
     @property
+    def config(self) -> dict[str, Any]:
+        """The constructor keywords of this env (rebuild it with ``parallel_env(**config)``)."""
+        return dict(self._kwargs)
+
+    @property
     def control_timestep(self) -> float:
         return self.game.scene.control_timestep
 

@@ -3,6 +3,8 @@ the interactive MuJoCo viewer for ``render_mode="human"``."""
 
 from __future__ import annotations
 
+import os
+
 import mujoco
 import numpy as np
 
@@ -22,6 +24,9 @@ class MatchRenderer:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.azimuth = 90.0
         self.camera.elevation = -30.0
+        # OSMesa renders on the CPU: shadows (dm_control asks for 8192^2 shadow
+        # maps) and reflections cost ~50x; they are switched off there.
+        self.software = os.environ.get("MUJOCO_GL") == "osmesa"
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
 
@@ -37,12 +42,20 @@ class MatchRenderer:
                 visual = self.model.vis.global_
                 visual.offwidth = max(visual.offwidth, self.width)
                 visual.offheight = max(visual.offheight, self.height)
-                self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+                try:
+                    self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+                except mujoco.FatalError as error:
+                    raise RuntimeError(
+                        f"offscreen rendering failed ({error}); on a headless machine set "
+                        "MUJOCO_GL=osmesa or egl before mujoco is first imported"
+                    ) from error
             self._renderer.update_scene(data, camera=self.camera)
+            if self.software:
+                flags = self._renderer.scene.flags
+                flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+                flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
             return self._renderer.render().copy()
         if self._viewer is None:
-            import os
-
             from mujoco import viewer
 
             if os.environ.get("MUJOCO_GL") in ("osmesa", "egl"):

@@ -14,6 +14,7 @@ the index arrays computed here.
 from __future__ import annotations
 
 import colorsys
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -30,6 +31,7 @@ from football_env.walkers import make_walker
 # (appendix "Behavior Statistics": fallen = a body part above the tibia touches
 # the ground).
 _LOWER_LEG_BODIES = ("ltibia", "rtibia", "lfoot", "rfoot", "ltoes", "rtoes")
+_SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 @dataclass(frozen=True)
@@ -405,6 +407,29 @@ class Scene:
         geoms = d.contact.geom[: d.ncon]
         owner = np.where(geoms == self.ball_geom, self.num_players, self.geom_player[geoms])
         return bool(np.any((owner[:, 0] >= 0) & (owner[:, 1] >= 0) & (owner[:, 0] != owner[:, 1])))
+
+    # ---------------------------------------------------------------- physics
+    def step_physics(self, after_substep: Callable[[], None] | None = None) -> None:
+        """Simulates one control step (``n_substeps`` physics steps).
+
+        dm_control's legacy step order (``mj_step2`` then ``mj_step1`` per substep)
+        leaves positions, contacts and sensors current at the end. Sensors only
+        feed observations, so they are computed on the last substep alone: the
+        trajectory is unchanged (the fidelity tests compare it bitwise).
+        """
+        m, d = self.model, self.data
+        flags = m.opt.disableflags
+        m.opt.disableflags = flags | _SENSORS_OFF
+        try:
+            for k in range(self.n_substeps):
+                if k == self.n_substeps - 1:
+                    m.opt.disableflags = flags
+                mujoco.mj_step2(m, d)
+                mujoco.mj_step1(m, d)
+                if after_substep is not None:
+                    after_substep()
+        finally:
+            m.opt.disableflags = flags
 
     # ------------------------------------------------------------------ state
     def ball_pos(self) -> np.ndarray:

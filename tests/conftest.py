@@ -7,4 +7,5 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
 REPO = Path(__file__).resolve().parents[1]
-MOCAP_DIR = Path(os.environ.get("HUMANOID_FOOTBALL_MOCAP", REPO.parent / "shared" / "mocap" / "cmu"))
+DEFAULT_MOCAP = REPO.parent / "shared" / "mocap" / "cmu"
+MOCAP_DIR = Path(os.environ.get("HUMANOID_FOOTBALL_MOCAP", DEFAULT_MOCAP))

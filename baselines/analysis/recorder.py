@@ -92,7 +92,7 @@ class RecordingBuilder:
 def env_config(env: Any) -> dict[str, Any]:
     """The env's constructor settings that are plain JSON values (walker, team size, ...), so
     a replay can rebuild a matching env. Reads ``env.config`` if the env offers it."""
-    raw = getattr(env, "config", None) or getattr(env, "_kwargs", None) or {}
+    raw = getattr(env, "config", None) or {}
     return {k: v for k, v in dict(raw).items()
             if isinstance(v, (str, int, float, bool)) or v is None}
 

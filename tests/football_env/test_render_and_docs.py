@@ -1,0 +1,51 @@
+"""Real frames headless, the match command, and documentation of every key."""
+
+from pathlib import Path
+
+import numpy as np
+
+import football_env
+from football_env.__main__ import main
+
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "observations.md"
+
+
+def test_rgb_array_frames_are_real_and_follow_the_state():
+    env = football_env.parallel_env(render_mode="rgb_array", render_width=160, render_height=120)
+    try:
+        env.reset(seed=0)
+        first = env.render()
+        assert first.shape == (120, 160, 3) and first.dtype == np.uint8
+        assert first.std() > 10  # not a blank image
+        state = env.match_state()
+        for _ in range(15):
+            env.step({a: np.ones(56) for a in env.agents})
+        moved = env.render()
+
+        def changed(frame):  # share of pixels that differ from the first frame
+            return float((np.abs(frame.astype(int) - first.astype(int)) > 8).any(axis=2).mean())
+
+        assert changed(moved) > 0.005
+        replayed = env.render_qpos(state["qpos"], env.pitch())
+        assert changed(replayed) < 0.001
+    finally:
+        env.close()
+
+
+def test_every_observation_and_match_state_key_is_documented():
+    text = DOCS.read_text()
+    env = football_env.parallel_env()
+    env.reset(seed=0)
+    for key in env.observation_space("home_0"):
+        assert f"`{key}`" in text, key
+    for key in env.match_state():
+        assert f"`{key}`" in text, key
+
+
+def test_match_command_plays_and_reports(tmp_path, capsys):
+    video = tmp_path / "match.mp4"
+    summary = main(["--time-limit", "0.6", "--video", str(video), "--width", "96",
+                    "--height", "64", "--video-every", "4"])
+    assert summary["steps"] == 20
+    assert video.stat().st_size > 1000
+    assert "final score" in capsys.readouterr().out
