@@ -162,7 +162,7 @@ class KickToTargetConfig(DrillConfig):
     time_limit: float = 9.0
     window: tuple[float, float] = (2.0, 6.0)
     settle_time: float = 3.0
-    target_distance: tuple[float, float] = (8.0, 16.0)
+    target_distance: tuple[float, float] = (5.0, 12.0)
     start_distance: tuple[float, float] = (0.6, 1.5)
 
     def validate(self) -> None:

@@ -60,9 +60,9 @@ def assert_same(a, b) -> None:
 def test_seeded_rollouts_repeat_exactly(drill_id):
     a, b = make(drill_id), make(drill_id)
     assert_same(rollout(a, 7, 400), rollout(b, 7, 400))  # crosses at least one reset
-    c = rollout(a, 8, 5)
-    assert not np.array_equal(c[0]["joints_pos"], rollout(b, 7, 0)[0]["joints_pos"]) or \
-        not np.array_equal(c[0]["ball_ego_position"], rollout(b, 7, 0)[0]["ball_ego_position"])
+    a.reset(seed=8)
+    b.reset(seed=7)
+    assert not np.array_equal(a.player_xy(), b.player_xy())  # the seed matters
 
 
 def test_pickle_mid_episode_continues_identically(drill_id):

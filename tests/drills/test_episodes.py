@@ -96,7 +96,7 @@ def test_kick_target_is_distant_and_in_the_field(kick):
     for seed in range(20):
         _, info = kick.reset(seed=seed)
         distance = np.linalg.norm(info["target_position"] - kick.ball_xy())
-        assert 8.0 - 1e-6 <= distance <= 16.0 + 1e-6
+        assert 5.0 - 1e-6 <= distance <= 12.0 + 1e-6
         assert np.all(np.abs(info["target_position"]) <= kick.field_room())
 
 
