@@ -39,18 +39,19 @@ def simulate(scene: Scene, contacts: ContactTracker,
              on_substep: Callable[[], None] | None = None) -> bool:
     """Advances one control step (controls already written); True when physics went unstable.
 
-    The loop and instability test of ``FootballGame.step``: ``mj_step2`` then ``mj_step1``
-    per substep so positions, contacts and sensors are current at the end of the step.
+    ``Scene.step_physics`` with the contact tracker and instability test of
+    ``FootballGame.step``.
     """
-    m, d = scene.model, scene.data
+    d = scene.data
     warnings_before = sum(d.warning[w].number for w in _WARNINGS)
     contacts.begin_step()
-    for _ in range(scene.n_substeps):
-        mujoco.mj_step2(m, d)
-        mujoco.mj_step1(m, d)
+
+    def after_substep() -> None:
         contacts.after_substep()
         if on_substep is not None:
             on_substep()
+
+    scene.step_physics(after_substep)
     contacts.end_step()
     return bool(sum(d.warning[w].number for w in _WARNINGS) > warnings_before
                 or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))

@@ -74,4 +74,4 @@ class MovingTargetDrill(DrillEnv):
         x, y = self.target_position()
         trace = [Marker((float(px), float(py), 0.05), 0.1, BLUE)
                  for px, py in self.target_position(self.step_count + self.future_steps)]
-        return [Marker((float(x), float(y), 0.05), 0.25, RED), *trace]
+        return [Marker((float(x), float(y), 0.05), 0.35, RED), *trace]

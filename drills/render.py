@@ -40,22 +40,49 @@ def draw_markers(scn: mujoco.MjvScene, markers: list[Marker]) -> None:
         scn.ngeom += 1
 
 
+class _MarkedRenderer:
+    """A ``mujoco.Renderer`` stand-in that draws the owner's markers just before rendering."""
+
+    def __init__(self, renderer: mujoco.Renderer, owner: DrillRenderer):
+        self.inner, self.owner = renderer, owner
+
+    @property
+    def scene(self) -> mujoco.MjvScene:
+        return self.inner.scene
+
+    def update_scene(self, *args, **kwargs) -> None:
+        self.inner.update_scene(*args, **kwargs)
+
+    def render(self) -> np.ndarray:
+        draw_markers(self.inner.scene, self.owner.markers)
+        return self.inner.render()
+
+    def close(self) -> None:
+        self.inner.close()
+
+
 class DrillRenderer(MatchRenderer):
-    """``MatchRenderer`` whose frames also show the drill's markers."""
+    """``MatchRenderer`` whose frames also show the drill's markers.
+
+    The offscreen renderer ``MatchRenderer`` creates is wrapped (through the
+    ``_renderer`` property) so markers are added after its ``update_scene``; camera,
+    software-rendering settings and errors stay football's.
+    """
+
+    markers: list[Marker] = []
+
+    @property
+    def _renderer(self):
+        return self._marked
+
+    @_renderer.setter
+    def _renderer(self, renderer) -> None:
+        self._marked = None if renderer is None else _MarkedRenderer(renderer, self)
 
     def render(self, data: mujoco.MjData, target: np.ndarray, half_length: float,
                markers: list[Marker] | None = None):
-        markers = markers or []
-        if self.mode != "rgb_array":
-            if self._viewer is not None:
-                self._viewer.user_scn.ngeom = 0
-                draw_markers(self._viewer.user_scn, markers)
-            return super().render(data, target, half_length)
-        self._aim(data, target, half_length)
-        if self._renderer is None:
-            self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, self.width)
-            self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, self.height)
-            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
-        self._renderer.update_scene(data, camera=self.camera)
-        draw_markers(self._renderer.scene, markers)
-        return self._renderer.render().copy()
+        self.markers = list(markers or [])
+        if self.mode != "rgb_array" and self._viewer is not None:
+            self._viewer.user_scn.ngeom = 0
+            draw_markers(self._viewer.user_scn, self.markers)
+        return super().render(data, target, half_length)

@@ -158,7 +158,7 @@ def test_prior_keys_of_a_non_drill_raise():
 
 
 def test_rgb_render_shows_the_target():
-    env = drills.FollowEnv(render_mode="rgb_array", render_width=160, render_height=120)
+    env = drills.FollowEnv(render_mode="rgb_array", render_width=320, render_height=240)
     try:
         env.reset(seed=0)
         env.target_start = env.player_xy() + np.array([1.5, 0.0])
@@ -168,7 +168,7 @@ def test_rgb_render_shows_the_target():
         plain = env._renderer.render(s.data, s.player_pos()[0], s.pitch.half_length, [])
     finally:
         env.close()
-    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
     changed = np.any(frame != plain, axis=-1)
     assert changed.sum() > 20
     red = frame[changed].astype(int)
