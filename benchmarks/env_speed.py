@@ -23,9 +23,7 @@ import mujoco
 import numpy as np
 
 import football_env
-from football_env import constants
-
-SIZE = (15.0, 11.0)
+from football_env.reference import dm_control_soccer
 
 
 def bench_ours(steps: int, resets: int, walker_version: str) -> dict[str, float]:
@@ -62,30 +60,8 @@ def bench_physics(steps: int, walker_version: str) -> dict[str, float]:
     return {"mj_step_per_s": rate, "control_limit_per_s": rate / scene.n_substeps}
 
 
-def _dm_control_env(walker_version: str):
-    from dm_control import composer
-    from dm_control.locomotion import soccer
-    from dm_control.locomotion.soccer import team as dm_team
-
-    from football_env.walkers import make_walker
-
-    players = []
-    for i in range(4):
-        team = "home" if i < 2 else "away"
-        walker = make_walker("humanoid", walker_version, team, i % 2, f"{team}_{i % 2}")
-        players.append(soccer.Player(dm_team.Team.HOME if i < 2 else dm_team.Team.AWAY, walker))
-    lo = soccer._area_to_size(constants.MIN_AREA_PER_PLAYER * 4)
-    hi = soccer._area_to_size(constants.MAX_AREA_PER_PLAYER * 4)
-    task = soccer.MultiturnTask(
-        players=players,
-        arena=soccer.RandomizedPitch(min_size=lo, max_size=hi, field_box=True,
-                                     goal_size=soccer.MINI_FOOTBALL_GOAL_SIZE),
-        ball=soccer.regulation_soccer_ball(), control_timestep=constants.CONTROL_TIMESTEP)
-    return composer.Environment(task, time_limit=1e6, random_state=0)
-
-
 def bench_dm_control(steps: int, resets: int, walker_version: str) -> dict[str, float]:
-    env = _dm_control_env(walker_version)
+    env = dm_control_soccer(walker_version)
     env.reset()
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (steps, 4, 56))

@@ -86,12 +86,8 @@ class FootballParallelEnv(ParallelEnv):
             spawner=spawner, render_mode=render_mode, render_width=render_width,
             render_height=render_height,
         )
-        self.game = FootballGame(
-            team_size=team_size, walker=walker, walker_version=walker_version,
-            time_limit=time_limit, terminate_on_goal=terminate_on_goal,
-            physics_timestep=physics_timestep, control_timestep=control_timestep,
-            pitch_half_size=pitch_half_size, spawner=spawner,
-        )
+        view_keys = ("flatten_observations", "render_mode", "render_width", "render_height")
+        self.game = FootballGame(**{k: v for k, v in self._kwargs.items() if k not in view_keys})
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / control_timestep)))
         self.possible_agents = agent_names(team_size)
         self.agents: list[str] = []

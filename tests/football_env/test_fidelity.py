@@ -2,29 +2,13 @@
 
 import numpy as np
 import pytest
-from dm_control import composer
 from dm_control.locomotion import soccer
-from dm_control.locomotion.soccer import team as dm_team
 
 import football_env
 from football_env import constants
-from football_env.walkers import make_walker
+from football_env.reference import dm_control_soccer
 
 SIZE = (15.0, 11.0)
-
-
-def _dm_control_env(version: str):
-    """dm_control's MultiturnTask with the same walkers (upright, no mocap initializer)."""
-    players = []
-    for i in range(4):
-        team = "home" if i < 2 else "away"
-        walker = make_walker("humanoid", version, team, i % 2, f"{team}_{i % 2}")
-        players.append(soccer.Player(dm_team.Team.HOME if i < 2 else dm_team.Team.AWAY, walker))
-    arena = soccer.RandomizedPitch(min_size=SIZE, max_size=SIZE, field_box=True,
-                                   goal_size=soccer.MINI_FOOTBALL_GOAL_SIZE)
-    task = soccer.MultiturnTask(players=players, arena=arena, ball=soccer.regulation_soccer_ball(),
-                                control_timestep=constants.CONTROL_TIMESTEP)
-    return composer.Environment(task, time_limit=10.0, random_state=0)
 
 
 @pytest.mark.parametrize("version", ["2019", "2020"])
@@ -34,7 +18,7 @@ def test_same_state_and_actions_give_dm_controls_trajectory(version):
     tolerance 1e-9 leaves room for contact-ordering round-off only."""
     import mujoco
 
-    reference = _dm_control_env(version)
+    reference = dm_control_soccer(version, half_size=SIZE)
     reference.reset()
     physics = reference.physics
     ours = football_env.parallel_env(walker_version=version, pitch_half_size=SIZE)
