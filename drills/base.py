@@ -23,11 +23,11 @@ import numpy as np
 from gymnasium import spaces
 
 from drills.config import DrillConfig, make_config
-from drills.render import DrillRenderer, Marker
+from drills.render import Marker, draw_markers
 from football_env import constants
 from football_env.events import ContactTracker
-from football_env.game import _WARNINGS
-from football_env.observations import ARENA_KEYS, ObservationBuilder, _to_ego
+from football_env.observations import ARENA_KEYS, ObservationBuilder, to_egocentric
+from football_env.render import MatchRenderer
 from football_env.scene import Scene, half_size_from_area
 from football_env.validation import check_action
 
@@ -39,11 +39,8 @@ def simulate(scene: Scene, contacts: ContactTracker,
              on_substep: Callable[[], None] | None = None) -> bool:
     """Advances one control step (controls already written); True when physics went unstable.
 
-    ``Scene.step_physics`` with the contact tracker and instability test of
-    ``FootballGame.step``.
+    ``Scene.step_physics`` with the contact tracker, as in ``FootballGame.step``.
     """
-    d = scene.data
-    warnings_before = sum(d.warning[w].number for w in _WARNINGS)
     contacts.begin_step()
 
     def after_substep() -> None:
@@ -51,10 +48,9 @@ def simulate(scene: Scene, contacts: ContactTracker,
         if on_substep is not None:
             on_substep()
 
-    scene.step_physics(after_substep)
+    unstable = scene.step_physics(after_substep)
     contacts.end_step()
-    return bool(sum(d.warning[w].number for w in _WARNINGS) > warnings_before
-                or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
+    return unstable
 
 
 class DrillEnv(gym.Env):
@@ -112,7 +108,7 @@ class DrillEnv(gym.Env):
         self.step_count = 0
         self.touches = 0
         self._episode_over = True
-        self._renderer = (DrillRenderer(self.scene.model, render_mode, c.render_width,
+        self._renderer = (MatchRenderer(self.scene.model, render_mode, c.render_width,
                                         c.render_height) if render_mode is not None else None)
         self.action_space = spaces.Box(-1.0, 1.0, (self.scene.num_actuators,), np.float32)
         self._setup()
@@ -180,7 +176,7 @@ class DrillEnv(gym.Env):
         xmat = s.data.xmat[s.root_body[:1]].reshape(1, 3, 3)
         points = np.atleast_2d(points_xy)
         world = np.concatenate([points, np.zeros((len(points), 1))], axis=1)
-        return _to_ego((world - s.player_pos()[0])[None], xmat)[0]
+        return to_egocentric((world - s.player_pos()[0])[None], xmat)[0]
 
     def place_player_near(self, rng: np.random.Generator, centre: np.ndarray,
                           distance: tuple[float, float]) -> None:
@@ -288,7 +284,9 @@ class DrillEnv(gym.Env):
             return None
         s = self.scene
         aim = s.ball_pos() if self.uses_ball else s.player_pos()[0]
-        return self._renderer.render(s.data, aim, s.pitch.half_length, self._markers())
+        markers = self._markers()
+        return self._renderer.render(s.data, aim, s.pitch.half_length,
+                                     decorate=lambda scn: draw_markers(scn, markers))
 
     def close(self) -> None:
         if self._renderer is not None:

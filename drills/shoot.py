@@ -25,21 +25,12 @@ Configuration: ``drills.config.ShootConfig``.
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 
 from drills.base import DrillEnv
 from drills.config import ShootConfig
-from football_env.game import FootballGame
 from football_env.observations import ARENA_KEYS, BALL_KEYS
 from football_env.rewards import RewardChannels
-from football_env.scene import Scene
-
-
-def goal_detected(scene: Scene) -> int:
-    """+1 ball in the away goal, -1 in the home goal, else 0 (``FootballGame``'s detector)."""
-    return FootballGame._goal_detected(SimpleNamespace(scene=scene))
 
 
 class ShootEnv(DrillEnv):
@@ -66,7 +57,7 @@ class ShootEnv(DrillEnv):
 
     def _on_substep(self) -> None:
         if self.goal == 0:
-            self.goal = goal_detected(self.scene)
+            self.goal = self.scene.goal_scored()
 
     @property
     def over_budget(self) -> bool:

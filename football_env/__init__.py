@@ -19,22 +19,27 @@ if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
 import gymnasium as gym  # noqa: E402
 
 from football_env.parallel_env import FootballParallelEnv  # noqa: E402
+from football_env.scenarios import with_scenario  # noqa: E402
 from football_env.single_agent import FootballSingleAgentEnv  # noqa: E402
 
 __all__ = ["FootballParallelEnv", "FootballSingleAgentEnv", "parallel_env", "env"]
 
 
-def parallel_env(**kwargs) -> FootballParallelEnv:
-    """PettingZoo ParallelEnv; keywords as ``FootballParallelEnv``."""
-    return FootballParallelEnv(**kwargs)
+def parallel_env(scenario: str = "football", **kwargs) -> FootballParallelEnv:
+    """PettingZoo ParallelEnv; keywords as ``FootballParallelEnv``.
+
+    ``scenario="probe"`` sets the probe task's defaults (``scenarios.probe_env_kwargs``);
+    explicit keywords still win.
+    """
+    return FootballParallelEnv(**with_scenario(scenario, kwargs))
 
 
-def env(**kwargs):
+def env(scenario: str = "football", **kwargs):
     """PettingZoo AEC env (``parallel_to_aec`` of ``parallel_env``), with order enforcing."""
     from pettingzoo.utils import wrappers
     from pettingzoo.utils.conversions import parallel_to_aec
 
-    aec = parallel_to_aec(parallel_env(**kwargs))
+    aec = parallel_to_aec(parallel_env(scenario, **kwargs))
     return wrappers.OrderEnforcingWrapper(aec)
 
 

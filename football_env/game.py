@@ -30,10 +30,6 @@ from football_env.scene import PitchGeometry, Scene, half_size_from_area
 #: A spawner places the ball and players for a kick-off: ``spawner(game, rng)``.
 Spawner = Callable[["FootballGame", np.random.Generator], None]
 
-_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-             mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
-
-
 def uniform_spawn(game: FootballGame, rng: np.random.Generator) -> None:
     """dm_control's ``UniformInitializer``: ball and players uniform in the central
     ``SPAWN_RATIO`` of the arena, random headings, retried until no two entities touch."""
@@ -145,39 +141,23 @@ class FootballGame:
         self.last_goal = 0
 
     # ------------------------------------------------------------------- step
-    def _goal_detected(self) -> int:
-        """dm_control goal detectors: ball centre strictly inside a goal box."""
-        p = self.scene.pitch
-        depth, half_goal, height = constants.GOAL_SIZE
-        x, y, z = self.scene.ball_pos()
-        if abs(y) >= half_goal or not 0.0 < z < 2 * height:
-            return 0
-        if -p.half_length < x < -p.half_length + 2 * depth:
-            return -1  # ball in the home goal: away scores
-        if p.half_length - 2 * depth < x < p.half_length:
-            return 1
-        return 0
-
     def step(self, actions: np.ndarray) -> StepOutcome:
         """Advances one control step with ``actions`` (n, num_actuators) already validated."""
         s, d = self.scene, self.scene.data
         actions = np.clip(actions, self.action_low, self.action_high)
         d.ctrl[s.actuator_ids] = actions
         self.observations.prev_action[:] = actions
-        warnings_before = sum(d.warning[w].number for w in _WARNINGS)
         self.contacts.begin_step()
         goals = []
 
         def after_substep() -> None:
             self.contacts.after_substep()
-            goals.append(self._goal_detected())
+            goals.append(s.goal_scored())
 
-        s.step_physics(after_substep)
+        unstable = s.step_physics(after_substep)
         goal = next((g for g in goals if g), 0)
         self.contacts.end_step()
         self.step_count += 1
-        unstable = (sum(d.warning[w].number for w in _WARNINGS) > warnings_before
-                    or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
         touched = np.flatnonzero(self.contacts.touch)
         if touched.size:
             # Several touchers in one step: keep the current possessor if among them,

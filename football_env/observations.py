@@ -56,7 +56,7 @@ def football_context_keys() -> tuple[str, ...]:
     return BALL_KEYS + ARENA_KEYS
 
 
-def _to_ego(delta: np.ndarray, xmat: np.ndarray) -> np.ndarray:
+def to_egocentric(delta: np.ndarray, xmat: np.ndarray) -> np.ndarray:
     """World vectors (n, k, d) into each player's root frame (n, 3, 3), d in {2, 3}.
 
     dm_control ``Entity.global_vector_to_local_frame``: ``vec @ xmat[:d, :d]``.
@@ -148,7 +148,7 @@ class ObservationBuilder:
             out[key] = sensordata[self._sensor_idx[key]]
         if self._appendage_body is not None:
             delta = d.xpos[self._appendage_body] - pos[:, None, :]
-            out["appendages_pos"] = _to_ego(delta, xmat).reshape(len(pos), -1)
+            out["appendages_pos"] = to_egocentric(delta, xmat).reshape(len(pos), -1)
         out["world_zaxis"] = xmat[:, 2, :]
         out["prev_action"] = self.prev_action
         if self.include_arena:
@@ -181,7 +181,7 @@ class ObservationBuilder:
         """
         delta = self._arena_points() - pos[:, None, :]
         delta[:, self._flat_points, 2] = 0.0
-        ego = _to_ego(delta, xmat)
+        ego = to_egocentric(delta, xmat)
         return {key: ego[:, k, :dim] for k, (key, dim) in enumerate(self._arena_dims)}
 
 

@@ -4,6 +4,7 @@ the interactive MuJoCo viewer for ``render_mode="human"``."""
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -34,8 +35,13 @@ class MatchRenderer:
         self.camera.lookat[:] = (0.5 * target[0], 0.5 * target[1], 0.5)
         self.camera.distance = 0.9 * half_length + 6.0
 
-    def render(self, data: mujoco.MjData, target: np.ndarray, half_length: float):
-        """An (H, W, 3) uint8 frame (rgb_array), or None after drawing the viewer (human)."""
+    def render(self, data: mujoco.MjData, target: np.ndarray, half_length: float,
+               decorate: Callable[[mujoco.MjvScene], None] | None = None):
+        """An (H, W, 3) uint8 frame (rgb_array), or None after drawing the viewer (human).
+
+        ``decorate(scene)`` may add visual-only geoms (targets, traces) to the
+        ``MjvScene`` after it is filled from ``data``.
+        """
         self._aim(data, target, half_length)
         if self.mode == "rgb_array":
             if self._renderer is None:
@@ -54,6 +60,8 @@ class MatchRenderer:
                 flags = self._renderer.scene.flags
                 flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
                 flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+            if decorate is not None:
+                decorate(self._renderer.scene)
             return self._renderer.render().copy()
         if self._viewer is None:
             from mujoco import viewer
@@ -67,6 +75,9 @@ class MatchRenderer:
             self._viewer = viewer.launch_passive(self.model, data)
         self._viewer.cam.lookat[:] = self.camera.lookat
         self._viewer.cam.distance = self.camera.distance
+        if decorate is not None:
+            self._viewer.user_scn.ngeom = 0
+            decorate(self._viewer.user_scn)
         self._viewer.sync()
         return None
 

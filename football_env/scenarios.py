@@ -9,8 +9,8 @@ attacks +x) on a fixed pitch (``PROBE_PITCH_HALF_SIZE``)::
 
     import football_env
     from football_env import scenarios
-    env = football_env.parallel_env(**scenarios.probe_env_kwargs())
-    # equivalently: parallel_env(spawner=scenarios.probe_spawn, time_limit=5.0)
+    env = football_env.parallel_env(scenario="probe")
+    # equivalently: parallel_env(**scenarios.probe_env_kwargs())
 
 ``probe_score`` (pure NumPy, no simulation) scores one episode from its recorded
 touches and ball velocities.
@@ -18,7 +18,7 @@ touches and ball velocities.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -198,3 +198,18 @@ def probe_score_of_states(states: list[dict[str, Any]], passer: int = 0,
     ball_vel = np.stack([s["ball_vel"] for s in states])
     return probe_score(touch, ball_vel, float(states[0]["player_pos"][receiver, 1]),
                        passer=passer, defenders=(2, 3))
+
+
+# ------------------------------------------------------------------------- registry
+#: Named scenarios: keyword defaults of ``football_env.parallel_env``.
+SCENARIOS: dict[str, Callable[[], dict[str, Any]]] = {
+    "football": dict,
+    "probe": probe_env_kwargs,
+}
+
+
+def with_scenario(scenario: str, kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` over the scenario's defaults (explicit keywords win)."""
+    if scenario not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {sorted(SCENARIOS)}, got {scenario!r}")
+    return {**SCENARIOS[scenario](), **kwargs}

@@ -32,6 +32,9 @@ from football_env.walkers import make_walker
 # the ground).
 _LOWER_LEG_BODIES = ("ltibia", "rtibia", "lfoot", "rfoot", "ltoes", "rtoes")
 _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+#: MuJoCo warnings that mean the simulation blew up.
+INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                        mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 
 
 @dataclass(frozen=True)
@@ -409,15 +412,18 @@ class Scene:
         return bool(np.any((owner[:, 0] >= 0) & (owner[:, 1] >= 0) & (owner[:, 0] != owner[:, 1])))
 
     # ---------------------------------------------------------------- physics
-    def step_physics(self, after_substep: Callable[[], None] | None = None) -> None:
-        """Simulates one control step (``n_substeps`` physics steps).
+    def step_physics(self, after_substep: Callable[[], None] | None = None) -> bool:
+        """Simulates one control step (``n_substeps`` physics steps); True if it blew up.
 
         dm_control's legacy step order (``mj_step2`` then ``mj_step1`` per substep)
         leaves positions, contacts and sensors current at the end. Sensors only
         feed observations, so they are computed on the last substep alone: the
-        trajectory is unchanged (the fidelity tests compare it bitwise).
+        trajectory is unchanged (the fidelity tests compare it bitwise). A blow-up
+        is a MuJoCo instability warning (MuJoCo then resets the state) or a
+        non-finite state.
         """
         m, d = self.model, self.data
+        warnings_before = sum(d.warning[w].number for w in INSTABILITY_WARNINGS)
         flags = m.opt.disableflags
         m.opt.disableflags = flags | _SENSORS_OFF
         try:
@@ -430,6 +436,22 @@ class Scene:
                     after_substep()
         finally:
             m.opt.disableflags = flags
+        return bool(sum(d.warning[w].number for w in INSTABILITY_WARNINGS) > warnings_before
+                    or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
+
+    def goal_scored(self) -> int:
+        """dm_control's goal detectors: +1 when the ball centre is strictly inside the
+        away goal box (home scores), -1 inside the home goal box, else 0."""
+        depth, half_goal, height = constants.GOAL_SIZE
+        half_length = self.pitch.half_length
+        x, y, z = self.ball_pos()
+        if abs(y) >= half_goal or not 0.0 < z < 2 * height:
+            return 0
+        if -half_length < x < -half_length + 2 * depth:
+            return -1
+        if half_length - 2 * depth < x < half_length:
+            return 1
+        return 0
 
     # ------------------------------------------------------------------ state
     def ball_pos(self) -> np.ndarray:

@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 from football_env.parallel_env import FootballParallelEnv
+from football_env.scenarios import with_scenario
 
 Policy = Callable[[Any], np.ndarray]
 
@@ -36,6 +37,7 @@ class FootballSingleAgentEnv(gym.Env):
       agent: the controlled agent (default ``home_0``).
       other_policies: a callable used for every other player, or a mapping from
         agent name to callable; missing agents get ``RandomPolicy``.
+      scenario: "football" (default) or "probe" (``football_env.scenarios``).
       **env_kwargs: passed to ``FootballParallelEnv`` (team_size, walker, time_limit, ...).
 
     Reward: the game reward (+1 your team scores, -1 it concedes); ``info`` holds
@@ -46,8 +48,9 @@ class FootballSingleAgentEnv(gym.Env):
                 "render_fps": FootballParallelEnv.metadata["render_fps"]}
 
     def __init__(self, agent: str = "home_0",
-                 other_policies: Policy | Mapping[str, Policy] | None = None, **env_kwargs):
-        self.football = FootballParallelEnv(**env_kwargs)
+                 other_policies: Policy | Mapping[str, Policy] | None = None,
+                 scenario: str = "football", **env_kwargs):
+        self.football = FootballParallelEnv(**with_scenario(scenario, env_kwargs))
         if agent not in self.football.possible_agents:
             raise ValueError(f"unknown agent {agent!r}; agents are {self.football.possible_agents}")
         self.agent = agent

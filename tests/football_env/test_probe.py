@@ -148,3 +148,16 @@ def test_probe_score_of_match_states():
         states.append({"touch": touch, "ball_vel": np.array([3.0, -0.5 if t == 2 else 0.0, 0.0]),
                        "player_pos": np.array([[-9, 0, 1], [0, -7.0, 1], [2, -1, 1], [2, 1, 1.0]])})
     assert scenarios.probe_score_of_states(states) == 1.0  # receiver on the -y wing
+
+
+def test_probe_scenario_keyword_sets_the_defaults_and_explicit_keywords_win():
+    import football_env
+    from football_env import scenarios
+
+    env = football_env.parallel_env(scenario="probe")
+    assert env.config["time_limit"] == scenarios.PROBE_TIME_LIMIT
+    assert env.config["pitch_half_size"] == scenarios.PROBE_PITCH_HALF_SIZE
+    longer = football_env.parallel_env(scenario="probe", time_limit=8.0)
+    assert longer.config["time_limit"] == 8.0
+    with pytest.raises(ValueError, match="scenario"):
+        football_env.parallel_env(scenario="penalties")
