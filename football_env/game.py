@@ -75,6 +75,8 @@ class FootballGame:
       physics_timestep, control_timestep: seconds (control must be a multiple).
       pitch_half_size: fixed arena half extents ``(length, width)``; ``None`` samples per episode.
       spawner: kick-off placement (default ``uniform_spawn``).
+      arena_frame: frame of the 2-d arena observations ("heading" or "dm_control",
+        see ``ObservationBuilder``).
     """
 
     def __init__(
@@ -88,6 +90,7 @@ class FootballGame:
         control_timestep: float = constants.CONTROL_TIMESTEP,
         pitch_half_size: tuple[float, float] | None = None,
         spawner: Spawner = uniform_spawn,
+        arena_frame: str = "heading",
     ):
         if not isinstance(team_size, (int, np.integer)) or not 1 <= team_size <= 11:
             raise ValueError(f"team_size must be an integer in [1, 11], got {team_size!r}")
@@ -102,7 +105,7 @@ class FootballGame:
         self.pitch_half_size = pitch_half_size
         self.spawner = spawner
         self.contacts = ContactTracker(self.scene)
-        self.observations = ObservationBuilder(self.scene)
+        self.observations = ObservationBuilder(self.scene, arena_frame=arena_frame)
         self.rewards = RewardChannels(self.scene)
         self.action_low = -1.0
         self.action_high = 1.0

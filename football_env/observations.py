@@ -37,6 +37,7 @@ BALL_KEYS = ("ball_ego_position", "ball_ego_linear_velocity", "ball_ego_angular_
 OTHER_PLAYER_FEATURES = ("ego_position", "ego_linear_velocity", "ego_orientation",
                          "ego_end_effectors_pos")
 PLAYER_KEYS = ("teammates", "opponents")
+ARENA_FRAMES = ("heading", "dm_control")
 
 
 def proprioception_keys(scene: Scene) -> tuple[str, ...]:
@@ -70,12 +71,21 @@ class ObservationBuilder:
 
     Args:
       scene: the compiled scene.
-      players: indices of the players to observe (default all).
       include_others: add ``teammates`` / ``opponents`` arrays (football).
       include_arena: add goals and field corners (football, shoot).
+      arena_frame: frame of the 2-d goal-corner and field-corner keys. "heading"
+        (default): (forward, left) in the player's heading frame, the root's
+        forward axis projected on the ground, so the points are exactly
+        determined as the paper says (Section 2 footnote). "dm_control": dm_control's
+        ``xy @ xmat[:2, :2]``, which for the Y-up CMU root mixes the lateral offset
+        with a lean-scaled forward offset.
     """
 
-    def __init__(self, scene: Scene, include_others: bool = True, include_arena: bool = True):
+    def __init__(self, scene: Scene, include_others: bool = True, include_arena: bool = True,
+                 arena_frame: str = "heading"):
+        if arena_frame not in ARENA_FRAMES:
+            raise ValueError(f"arena_frame must be one of {ARENA_FRAMES}, got {arena_frame!r}")
+        self.arena_frame = arena_frame
         self.scene = scene
         self.include_others = include_others
         self.include_arena = include_arena
@@ -182,6 +192,12 @@ class ObservationBuilder:
         delta = self._arena_points() - pos[:, None, :]
         delta[:, self._flat_points, 2] = 0.0
         ego = to_egocentric(delta, xmat)
+        if self.arena_frame == "heading":
+            forward = xmat[:, :2, self.scene.forward_axis]
+            forward = forward / (np.linalg.norm(forward, axis=1, keepdims=True) + 1e-9)
+            left = np.stack([-forward[:, 1], forward[:, 0]], axis=1)
+            heading = np.stack([forward, left], axis=2)  # (n, 2, 2): columns forward, left
+            ego[:, self._flat_points, :2] = to_egocentric(delta[:, self._flat_points, :2], heading)
         return {key: ego[:, k, :dim] for k, (key, dim) in enumerate(self._arena_dims)}
 
 

@@ -51,6 +51,9 @@ class FootballParallelEnv(ParallelEnv):
       pitch_half_size: fixed arena half extents (length, width) in metres; default
         samples a new size per episode.
       spawner: kick-off placement ``spawner(game, rng)`` (default uniform, dm_control's).
+      arena_frame: "heading" (default; goal and field corners as (forward, left) in
+        the player's heading frame, exactly determined as the paper says) or
+        "dm_control" (dm_control's projection ``xy @ xmat[:2, :2]``).
       render_mode: None, "rgb_array" or "human".
       render_width, render_height: frame size in pixels.
     """
@@ -74,6 +77,7 @@ class FootballParallelEnv(ParallelEnv):
         flatten_observations: bool = False,
         pitch_half_size: tuple[float, float] | None = None,
         spawner=uniform_spawn,
+        arena_frame: str = "heading",
         render_mode: str | None = None,
         render_width: int = 640,
         render_height: int = 480,
@@ -83,8 +87,8 @@ class FootballParallelEnv(ParallelEnv):
             time_limit=time_limit, terminate_on_goal=terminate_on_goal,
             physics_timestep=physics_timestep, control_timestep=control_timestep,
             flatten_observations=flatten_observations, pitch_half_size=pitch_half_size,
-            spawner=spawner, render_mode=render_mode, render_width=render_width,
-            render_height=render_height,
+            spawner=spawner, arena_frame=arena_frame, render_mode=render_mode,
+            render_width=render_width, render_height=render_height,
         )
         view_keys = ("flatten_observations", "render_mode", "render_width", "render_height")
         self.game = FootballGame(**{k: v for k, v in self._kwargs.items() if k not in view_keys})

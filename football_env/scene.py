@@ -198,6 +198,9 @@ class Scene:
         self.num_actuators = self.actuator_ids.shape[1]
         act_adr = m.actuator_actadr[self.actuator_ids]
         self.actuator_act = act_adr if (act_adr >= 0).all() else None
+        #: Root-frame axis that points forward (the face) for a walker placed at yaw 0:
+        #: z for the Y-up CMU humanoid, y for the BoxHead.
+        self.forward_axis = 2 if self.walker_kind == "humanoid" else 1
         self.upright_z = float(walkers[0].upright_pose.xpos[2])
         self.upright_quat = np.array(walkers[0].upright_pose.xquat, dtype=float)
         self.upright_quat /= np.linalg.norm(self.upright_quat)
@@ -385,9 +388,9 @@ class Scene:
             quat = np.empty(4)
             mujoco.mju_mulQuat(quat, turn, self.upright_quat)
             d.qpos[adr + 3:adr + 7] = quat
-        else:  # BoxHead.set_pose: root slides hold the position, steer the heading
+        else:  # BoxHead: root slides hold the position, steer (axis -z) the heading
             d.qpos[adr:adr + 3] = (x, y, 0.0)
-            d.qpos[self.steer_qpos[i]] = yaw
+            d.qpos[self.steer_qpos[i]] = -yaw
         if self.actuator_act is not None:
             d.act[self.actuator_act[i]] = 0.0
 

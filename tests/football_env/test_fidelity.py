@@ -21,7 +21,8 @@ def test_same_state_and_actions_give_dm_controls_trajectory(version):
     reference = dm_control_soccer(version, half_size=SIZE)
     reference.reset()
     physics = reference.physics
-    ours = football_env.parallel_env(walker_version=version, pitch_half_size=SIZE)
+    ours = football_env.parallel_env(walker_version=version, pitch_half_size=SIZE,
+                                     arena_frame="dm_control")
     ours.reset(seed=0)
     data = ours.game.scene.data
     data.qpos[:], data.qvel[:], data.act[:] = physics.data.qpos, physics.data.qvel, physics.data.act
@@ -30,13 +31,31 @@ def test_same_state_and_actions_give_dm_controls_trajectory(version):
     for _ in range(20):
         actions = rng.uniform(-1, 1, (4, 56))
         reference.step(list(actions))
-        ours.step(dict(zip(ours.agents, actions)))
+        _, _, _, _, infos = ours.step(dict(zip(ours.agents, actions)))
     np.testing.assert_allclose(data.qpos, physics.data.qpos, atol=1e-9)
     np.testing.assert_allclose(data.qvel, physics.data.qvel, atol=1e-7)
-    # the ego ball observation equals dm_control's observable
-    ours_ball = ours.game.observe()["ball_ego_position"][0]
-    dm_ball = reference._observation_updater.get_observation()[0]["ball_ego_position"]
-    np.testing.assert_allclose(ours_ball, np.ravel(dm_ball), atol=1e-5)
+    # observations equal dm_control's observables (float32 against float64)
+    ours_obs = ours.game.observe()
+    theirs = reference._observation_updater.get_observation()
+    for player in range(4):
+        for key in ours_obs:
+            if key in theirs[player]:
+                np.testing.assert_allclose(ours_obs[key][player], np.ravel(theirs[player][key]),
+                                           rtol=1e-5, atol=1e-5, err_msg=key)
+        for key, prefix in (("teammates", "teammate"), ("opponents", "opponent")):
+            for row, values in enumerate(ours_obs[key][player]):
+                features = ("ego_position", "ego_linear_velocity", "ego_orientation",
+                            "ego_end_effectors_pos")
+                expected = np.concatenate(
+                    [np.ravel(theirs[player][f"{prefix}_{row}_{f}"]) for f in features])
+                np.testing.assert_allclose(values, expected, rtol=1e-5, atol=1e-5)
+        # shaping channels equal dm_control's statistics observables
+        channels = infos[ours.possible_agents[player]]["reward_channels"]
+        for ours_key, their_key in (("velocity_player_to_ball", "stats_vel_to_ball"),
+                                    ("closest_velocity_to_ball", "stats_closest_vel_to_ball"),
+                                    ("velocity_ball_to_goal", "stats_vel_ball_to_goal")):
+            expected = float(np.ravel(theirs[player][their_key])[0])
+            assert channels[ours_key] == pytest.approx(expected, rel=1e-6, abs=1e-9), ours_key
 
 
 @pytest.mark.parametrize("version", ["2019", "2020"])
