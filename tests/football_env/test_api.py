@@ -40,7 +40,7 @@ def test_agents_spaces_and_metadata():
         env.observation_space("home_7")
 
 
-@pytest.mark.parametrize("team_size", [1, 3])
+@pytest.mark.parametrize("team_size", [1, 3, 11])
 def test_other_team_sizes(team_size):
     env = football_env.parallel_env(team_size=team_size, time_limit=0.3)
     obs, _ = env.reset(seed=0)
