@@ -98,3 +98,19 @@ def test_pitch_resampled_in_place_each_episode():
         sizes.add(round(env.pitch()["length"], 6))
         assert env.game.scene.model is model  # never recompiled
     assert len(sizes) == 4
+
+
+def test_subprocess_vector_env_steps_the_gymnasium_view():
+    envs = gym.vector.AsyncVectorEnv(
+        [lambda: gym.make("football_env:HumanoidFootball-v0", time_limit=0.3) for _ in range(2)],
+        context="spawn",
+    )
+    try:
+        obs, _ = envs.reset(seed=[0, 1])
+        assert obs["joints_pos"].shape == (2, 56)
+        assert not np.array_equal(obs["ball_ego_position"][0], obs["ball_ego_position"][1])
+        for _ in range(3):
+            obs, rewards, terms, truncs, infos = envs.step(envs.action_space.sample())
+        assert rewards.shape == (2,)
+    finally:
+        envs.close()
