@@ -42,3 +42,10 @@ def test_gym_view_including_random_opponents_is_deterministic():
         return np.concatenate([np.ravel(env.step(env.action_space.sample())[0]["opponents"])
                                for _ in range(30)])
     np.testing.assert_array_equal(run(), run())
+
+
+def test_pettingzoo_seed_tests():
+    from pettingzoo.test import parallel_seed_test, seed_test
+
+    parallel_seed_test(lambda: football_env.parallel_env(time_limit=0.6), num_cycles=10)
+    seed_test(lambda: football_env.env(time_limit=0.6), num_cycles=10)
