@@ -114,3 +114,16 @@ def test_subprocess_vector_env_steps_the_gymnasium_view():
         assert rewards.shape == (2,)
     finally:
         envs.close()
+
+
+def test_stable_baselines3_trains_on_the_gymnasium_view():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("HumanoidFootball-v0", time_limit=0.6, flatten_observations=True)
+    sb3_check_env(env.unwrapped)
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0)
+    model.learn(64)
+    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+    assert env.action_space.contains(action)
