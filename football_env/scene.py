@@ -198,9 +198,9 @@ class Scene:
         self.num_actuators = self.actuator_ids.shape[1]
         act_adr = m.actuator_actadr[self.actuator_ids]
         self.actuator_act = act_adr if (act_adr >= 0).all() else None
-        #: Root-frame axis that points forward (the face) for a walker placed at yaw 0:
-        #: z for the Y-up CMU humanoid, y for the BoxHead.
-        self.forward_axis = 2 if self.walker_kind == "humanoid" else 1
+        #: Root-frame axis that points forward (face, egocentric camera): z for the
+        #: Y-up CMU humanoid, x for the BoxHead.
+        self.forward_axis = 2 if self.walker_kind == "humanoid" else 0
         self.upright_z = float(walkers[0].upright_pose.xpos[2])
         self.upright_quat = np.array(walkers[0].upright_pose.xquat, dtype=float)
         self.upright_quat /= np.linalg.norm(self.upright_quat)
@@ -388,9 +388,10 @@ class Scene:
             quat = np.empty(4)
             mujoco.mju_mulQuat(quat, turn, self.upright_quat)
             d.qpos[adr + 3:adr + 7] = quat
-        else:  # BoxHead: root slides hold the position, steer (axis -z) the heading
+        else:  # BoxHead: root slides hold the position, steer the heading. Its head
+            # faces -y at steer 0 (body quat) and steer turns about -z.
             d.qpos[adr:adr + 3] = (x, y, 0.0)
-            d.qpos[self.steer_qpos[i]] = -yaw
+            d.qpos[self.steer_qpos[i]] = -yaw - np.pi / 2
         if self.actuator_act is not None:
             d.act[self.actuator_act[i]] = 0.0
 

@@ -53,7 +53,7 @@ def test_territory_agrees_with_the_env_reward_channel(match_file) -> None:
 @pytest.fixture(scope="module")
 def chase_file(tmp_path_factory) -> str:
     out = tmp_path_factory.mktemp("chase") / "chase.npz"
-    main(["record", "--out", str(out), "--time-limit", "6", "--seed", "3", "--walker",
+    main(["record", "--out", str(out), "--time-limit", "10", "--seed", "3", "--walker",
           "boxhead", "--policy", "chase"])
     return str(out)
 
