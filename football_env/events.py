@@ -1,10 +1,13 @@
 """Contact events of one control step: ball touches, falls, goals.
 
 Touches follow dm_control's ``SoccerBall.after_substep`` (any ball contact
-with a player's geom during any physics substep of the control step). A player
-is *fallen* while a body part above the tibia touches the ground and upright
-again after ``FALLEN_RECOVERY_STEPS`` consecutive control steps without such a
-contact (appendix "Behavior Statistics", footnote on *Upright*).
+with a player's geom during any physics substep of the control step); the
+substeps are only searched when some player is within ``TOUCH_RANGE`` of the
+ball at the start of the step, since no body part can reach it otherwise. A
+player is *fallen* while a body part above the tibia touches the ground (read
+at the end of each control step) and upright again after
+``FALLEN_RECOVERY_STEPS`` consecutive control steps without such a contact
+(appendix "Behavior Statistics", footnote on *Upright*).
 """
 
 from __future__ import annotations
@@ -13,6 +16,12 @@ import numpy as np
 
 from football_env import constants
 from football_env.scene import Scene
+
+
+#: Root-to-ball distance (m) beyond which no touch can happen within one 30 ms step:
+#: the humanoid's reach from its pelvis (~1.1 m) + ball radius + 30 ms of a 30 m/s
+#: ball (0.9 m) and of a 20 m/s kicking foot (0.6 m), rounded up with margin.
+TOUCH_RANGE = 3.5
 
 
 class ContactTracker:
@@ -25,6 +34,7 @@ class ContactTracker:
         self.ground = np.zeros(n, dtype=bool)
         self.fallen = np.zeros(n, dtype=bool)
         self._steps_clear = np.full(n, constants.FALLEN_RECOVERY_STEPS, dtype=np.int64)
+        self._ball_near = True
 
     def reset(self) -> None:
         """Everyone upright at a kick-off (the touches of the current step are kept)."""
@@ -33,30 +43,39 @@ class ContactTracker:
         self._steps_clear[:] = constants.FALLEN_RECOVERY_STEPS
 
     def begin_step(self) -> None:
+        s = self.scene
         self.touch[:] = False
         self.ground[:] = False
+        offsets = s.data.xpos[s.root_body] - s.ball_pos()
+        self._ball_near = bool((np.einsum("nd,nd->n", offsets, offsets)
+                                < TOUCH_RANGE ** 2).any())
+
+    def _contacts(self) -> np.ndarray | None:
+        d = self.scene.data
+        return d.contact.geom[: d.ncon] if d.ncon else None
 
     def after_substep(self) -> None:
-        """Reads the contacts of the substep just simulated."""
-        s, d = self.scene, self.scene.data
-        ncon = d.ncon
-        if ncon == 0:
+        """Reads the ball contacts of the substep just simulated."""
+        if not self._ball_near:
             return
-        g = d.contact.geom[:ncon]
-        g1, g2 = g[:, 0], g[:, 1]
-        ball1, ball2 = g1 == s.ball_geom, g2 == s.ball_geom
-        other = np.concatenate([g2[ball1], g1[ball2]])
+        g = self._contacts()
+        if g is None:
+            return
+        s = self.scene
+        other = np.concatenate([g[g[:, 0] == s.ball_geom, 1], g[g[:, 1] == s.ball_geom, 0]])
         if other.size:
             owners = s.geom_player[other]
             self.touch[owners[owners >= 0]] = True
-        ground1, ground2 = g1 == s.ground_geom, g2 == s.ground_geom
-        body = np.concatenate([g2[ground1], g1[ground2]])
-        if body.size:
-            body = body[s.geom_upper_body[body]]
-            self.ground[s.geom_player[body]] = True
 
     def end_step(self) -> None:
-        """Updates the fallen flags with the paper's 10-step recovery rule."""
+        """Reads upper-body ground contacts; updates the fallen flags (10-step rule)."""
+        g = self._contacts()
+        if g is not None:
+            s = self.scene
+            body = np.concatenate([g[g[:, 0] == s.ground_geom, 1],
+                                   g[g[:, 1] == s.ground_geom, 0]])
+            body = body[s.geom_upper_body[body]]
+            self.ground[s.geom_player[body]] = True
         self._steps_clear = np.where(self.ground, 0, self._steps_clear + 1)
         recovering = self._steps_clear < constants.FALLEN_RECOVERY_STEPS
         self.fallen = self.ground | (self.fallen & recovering)

@@ -74,7 +74,16 @@ class RewardChannels:
         team = scene.player_team
         self._same_team = team[:, None] == team[None, :]
         self._teammate = self._same_team & ~np.eye(n, dtype=bool)
-        self._grid: tuple | None = None
+        self._team_sign = np.where(team == 0, 1, -1)
+        self._index = np.arange(n)
+        self._pitch_cache: tuple | None = None  # (pitch, field grid, opponent goal per player)
+
+    def _pitch_geometry(self) -> tuple[np.ndarray, np.ndarray]:
+        s = self.scene
+        if self._pitch_cache is None or self._pitch_cache[0] is not s.pitch:
+            grid = field_grid(s.pitch.field_half_length, s.pitch.field_half_width)
+            self._pitch_cache = (s.pitch, grid, s.goal_centres()[1 - s.player_team])
+        return self._pitch_cache[1], self._pitch_cache[2]
 
     def compute(self, goal: int, last_touch: int) -> dict[str, np.ndarray]:
         """Channels as {name: (n,)} for a step whose goal flag is ``goal``.
@@ -85,25 +94,21 @@ class RewardChannels:
         """
         s, d = self.scene, self.scene.data
         team = s.player_team
-        n = s.num_players
+        grid, target_goal = self._pitch_geometry()
         ball = s.ball_pos()
         ball_vel = s.ball_vel()
         pos = d.xpos[s.root_body]
         vel = d.cvel[s.root_body, 3:]
-        team_sign = np.where(team == 0, 1, -1)
-        scored = (goal * team_sign) > 0
-        conceded = (goal * team_sign) < 0
+        scored = (goal * self._team_sign) > 0
+        conceded = (goal * self._team_sign) < 0
         to_ball = velocity_to_target(pos[:, :2], vel[:, :2], ball[None, :2])
-        dist = np.linalg.norm(ball[None] - pos, axis=1)
+        offset = ball[None] - pos
+        dist = np.einsum("nd,nd->n", offset, offset)
         team_dist = np.where(self._same_team, dist[None, :], np.inf)
-        closest = np.argmin(team_dist, axis=1) == np.arange(n)
-        goals = s.goal_centres()
-        target_goal = goals[1 - team]
-        ball_to_goal = np.sum(_unit(target_goal - ball[None]) * ball_vel[None], axis=1)
-        if self._grid is None or self._grid[0] is not s.pitch:
-            self._grid = (s.pitch, field_grid(s.pitch.field_half_length, s.pitch.field_half_width))
-        share = territory(pos[:, :2], team, self._grid[1])
-        after_kick = np.zeros(n)
+        closest = np.argmin(team_dist, axis=1) == self._index
+        ball_to_goal = _unit(target_goal - ball[None]) @ ball_vel
+        share = territory(pos[:, :2], team, grid)
+        after_kick = np.zeros(len(team))
         if last_touch >= 0 and self._teammate[last_touch].any():
             mates = np.flatnonzero(self._teammate[last_touch])
             nearest = mates[np.argmin(np.linalg.norm(pos[mates] - ball[None], axis=1))]
