@@ -17,7 +17,6 @@ import numpy as np
 from football_env import constants
 from football_env.scene import Scene
 
-
 #: Root-to-ball distance (m) beyond which no touch can happen within one 30 ms step:
 #: the humanoid's reach from its pelvis (~1.1 m) + ball radius + 30 ms of a 30 m/s
 #: ball (0.9 m) and of a 20 m/s kicking foot (0.6 m), rounded up with margin.
