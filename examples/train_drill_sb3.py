@@ -73,6 +73,17 @@ def make_env(env_id: str, shaping: dict[str, float], prior_view: bool, **overrid
     return factory
 
 
+class RandomAgent:
+    """The untrained baseline: uniform random actions (same ``predict`` API as SB3)."""
+
+    def __init__(self, action_space: gym.Space, seed: int):
+        self.action_space = action_space
+        self.action_space.seed(seed)
+
+    def predict(self, obs, deterministic: bool = True):
+        return self.action_space.sample(), None
+
+
 def evaluate(model, env_fn, episodes: int, seed: int) -> dict[str, float]:
     """Deterministic episodes: mean return, mean fitness, mean length."""
     env = env_fn()
@@ -115,11 +126,13 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     parser.add_argument("--checkpoint-every", type=int, default=100_000)
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--walker", default="humanoid", choices=["humanoid", "boxhead"],
+                        help="boxhead: the paper's simple body, learnable on a 2-core CPU")
     parser.add_argument("--smoke", action="store_true",
                         help="a few thousand steps with a tiny network (CI smoke test)")
     args = parser.parse_args(argv)
 
-    overrides: dict = {}
+    overrides: dict = {"walker": args.walker}
     algo_kwargs: dict = {}
     if args.smoke:
         args.timesteps, args.eval_episodes = 2048, 1
@@ -147,9 +160,13 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
           f"({model.num_timesteps / elapsed:.0f} steps/s); checkpoint {path}")
     reloaded = ALGORITHMS[args.algo].load(path, device="cpu")
     result = evaluate(reloaded, env_fn, args.eval_episodes, seed=10_000 + args.seed)
-    print(f"eval over {args.eval_episodes} episode(s): return {result['return']:.3f}, "
-          f"fitness {result['fitness']:.3f}, length {result['length']:.0f} steps")
-    return result
+    baseline = evaluate(RandomAgent(reloaded.action_space, args.seed), env_fn,
+                        args.eval_episodes, seed=10_000 + args.seed)
+    for name, scores in (("trained", result), ("random", baseline)):
+        print(f"eval {name:8s} over {args.eval_episodes} episode(s): return "
+              f"{scores['return']:.3f}, fitness {scores['fitness']:.3f}, "
+              f"length {scores['length']:.0f} steps")
+    return {**result, "random_fitness": baseline["fitness"]}
 
 
 if __name__ == "__main__":
