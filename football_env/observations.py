@@ -184,21 +184,25 @@ class ObservationBuilder:
         return points
 
     def _arena(self, pos: np.ndarray, xmat: np.ndarray) -> dict[str, np.ndarray]:
-        """Goal and corner points egocentrically: 3-d for the goal mids, else 2-d.
-
-        With the z offset zeroed for 2-d points, the 3-d transform's first two
-        components equal dm_control's 2-d one (``vec_xy @ xmat[:2, :2]``).
-        """
+        """Goal mids egocentrically in 3-d; corners in 2-d (heading or dm_control frame)."""
         delta = self._arena_points() - pos[:, None, :]
-        delta[:, self._flat_points, 2] = 0.0
-        ego = to_egocentric(delta, xmat)
+        mids = to_egocentric(delta[:, ~self._flat_points], xmat)
         if self.arena_frame == "heading":
             forward = xmat[:, :2, self.scene.forward_axis]
-            forward = forward / (np.linalg.norm(forward, axis=1, keepdims=True) + 1e-9)
-            left = np.stack([-forward[:, 1], forward[:, 0]], axis=1)
-            heading = np.stack([forward, left], axis=2)  # (n, 2, 2): columns forward, left
-            ego[:, self._flat_points, :2] = to_egocentric(delta[:, self._flat_points, :2], heading)
-        return {key: ego[:, k, :dim] for k, (key, dim) in enumerate(self._arena_dims)}
+            forward = forward / (np.sqrt(np.einsum("nd,nd->n", forward, forward))[:, None] + 1e-9)
+            heading = np.empty((len(pos), 2, 2))  # columns: forward, left
+            heading[:, :, 0] = forward
+            heading[:, 0, 1], heading[:, 1, 1] = -forward[:, 1], forward[:, 0]
+            flat = to_egocentric(delta[:, self._flat_points, :2], heading)
+        else:
+            flat = to_egocentric(delta[:, self._flat_points, :2], xmat)
+        out, k_flat, k_mid = {}, 0, 0
+        for key, dim in self._arena_dims:
+            if dim == 2:
+                out[key], k_flat = flat[:, k_flat], k_flat + 1
+            else:
+                out[key], k_mid = mids[:, k_mid], k_mid + 1
+        return out
 
 
 def flatten_order(space: spaces.Dict, keys: Sequence[str]) -> list[tuple[str, int]]:
