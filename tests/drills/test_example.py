@@ -19,4 +19,5 @@ def test_train_drill_sb3_smoke(tmp_path):
     assert (tmp_path / "model.zip").stat().st_size > 0
     assert not list(tmp_path.glob("*.tmp"))  # checkpoints are renamed into place
     assert "trained ppo on HumanoidFollow-v0: 2048 steps" in out.stdout
-    assert "eval over 1 episode(s): return" in out.stdout and "fitness" in out.stdout
+    assert "eval trained  over 1 episode(s): return" in out.stdout
+    assert "eval random   over 1 episode(s): return" in out.stdout and "fitness" in out.stdout
