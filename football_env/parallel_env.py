@@ -135,7 +135,7 @@ class FootballParallelEnv(ParallelEnv):
         self.game.reset(self._rng)
         self.agents = list(self.possible_agents)
         self._episode_over = False
-        infos = {a: self._info_base(i) for i, a in enumerate(self.agents)}
+        infos = {a: self._info_base() for a in self.agents}
         return self._observations(), infos
 
     def step(self, actions: dict[str, Any]):
@@ -155,15 +155,15 @@ class FootballParallelEnv(ParallelEnv):
         terminations = {a: outcome.terminated for a in self.agents}
         truncations = {a: outcome.truncated for a in self.agents}
         touches = [a for i, a in enumerate(self.agents) if outcome.touch[i]]
-        possession = (None if self.game.last_touch < 0 and not outcome.goal
-                      else self._team_of(outcome.scorer if outcome.goal else self.game.last_touch))
+        # after a goal the kick-off has cleared the last touch: report the scorer's team
+        possession = self._team_of(outcome.scorer if outcome.goal else self.game.last_touch)
         goal = None
         if outcome.goal:
             goal = {"team": "home" if outcome.goal > 0 else "away",
                     "scorer": self.agents[outcome.scorer] if outcome.scorer >= 0 else None}
         infos = {}
         for i, a in enumerate(self.agents):
-            info = self._info_base(i)
+            info = self._info_base()
             info.update(
                 reward_channels={k: float(v[i]) for k, v in outcome.channels.items()},
                 touched_ball=bool(outcome.touch[i]),
@@ -187,7 +187,7 @@ class FootballParallelEnv(ParallelEnv):
             return None
         return "home" if index < self.game.team_size else "away"
 
-    def _info_base(self, i: int) -> dict[str, Any]:
+    def _info_base(self) -> dict[str, Any]:
         return {"score": (int(self.game.goals[0]), int(self.game.goals[1])),
                 "physics_unstable": False}
 
