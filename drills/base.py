@@ -279,6 +279,16 @@ class DrillEnv(gym.Env):
         return self.proprio_keys + self.prior_context_keys
 
     # --------------------------------------------------------------- render
+    # --------------------------------------------------------------- walker
+    @property
+    def walker_version(self) -> str:
+        """CMU humanoid model version ("2020" or "2019"), as NPMP decoders record it."""
+        return self.scene.walker_version
+
+    @property
+    def control_timestep(self) -> float:
+        return self.scene.control_timestep
+
     def render(self):
         if self._renderer is None:
             return None

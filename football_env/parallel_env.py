@@ -223,6 +223,11 @@ class FootballParallelEnv(ParallelEnv):
         return dict(self._kwargs)
 
     @property
+    def walker_version(self) -> str:
+        """CMU humanoid model version ("2020" or "2019"), as NPMP decoders record it."""
+        return self.game.scene.walker_version
+
+    @property
     def control_timestep(self) -> float:
         return self.game.scene.control_timestep
 

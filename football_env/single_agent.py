@@ -93,6 +93,14 @@ class FootballSingleAgentEnv(gym.Env):
         return (observations[self.agent], rewards[self.agent], terminations[self.agent],
                 truncations[self.agent], infos[self.agent])
 
+    @property
+    def walker_version(self) -> str:
+        return self.football.walker_version
+
+    @property
+    def control_timestep(self) -> float:
+        return self.football.control_timestep
+
     def render(self):
         return self.football.render()
 

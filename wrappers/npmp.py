@@ -102,28 +102,13 @@ class NPMPDecoder:
                                  f"expects {size}")
 
 
-#: Attributes through which envs of this suite reach their scene (drills, football, wrappers).
-_HOLDERS = ("scene", "game", "football", "env")
-
-
-def _find(obj: Any, name: str, depth: int = 3) -> Any:
-    """``obj.<name>``, else searched through ``_HOLDERS`` (e.g. ``env.game.scene.<name>``)."""
-    value = getattr(obj, name, None)
-    if value is not None or depth == 0:
-        return value
-    for holder in _HOLDERS:
-        inner = getattr(obj, holder, None)
-        if inner is not None and inner is not obj:
-            value = _find(inner, name, depth - 1)
-            if value is not None:
-                return value
-    return None
-
-
 def env_spec(env: Any) -> tuple[str | None, float | None]:
-    """(walker version, control timestep) an env declares, or None where it does not."""
+    """(walker version, control timestep) an env declares, or None where it does not.
+
+    Every env of this suite exposes ``walker_version`` and ``control_timestep``.
+    """
     base = getattr(env, "unwrapped", env)
-    return _find(base, "walker_version"), _find(base, "control_timestep")
+    return getattr(base, "walker_version", None), getattr(base, "control_timestep", None)
 
 
 def _latent_space(decoder: NPMPDecoder) -> spaces.Box:
