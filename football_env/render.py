@@ -4,6 +4,7 @@ the interactive MuJoCo viewer for ``render_mode="human"``."""
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 
 import mujoco
@@ -87,4 +88,10 @@ class MatchRenderer:
             self._renderer = None
         if self._viewer is not None:
             self._viewer.close()
+            # the passive viewer runs in its own thread: let it finish before the
+            # model and data it draws can be freed
+            deadline = time.monotonic() + 2.0
+            while self._viewer.is_running() and time.monotonic() < deadline:
+                time.sleep(0.01)
+            time.sleep(0.5)  # its GLFW teardown outlives is_running(); exiting earlier crashes
             self._viewer = None
