@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import football_env
 from football_env.__main__ import main
@@ -49,3 +50,29 @@ def test_match_command_plays_and_reports(tmp_path, capsys):
     assert summary["steps"] == 20
     assert video.stat().st_size > 1000
     assert "final score" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_human_mode_opens_and_closes_the_viewer_under_a_virtual_display():
+    """Needs ``xvfb-run`` (Debian ``xvfb``) and GLFW; runs in a fresh interpreter because
+    the GL backend is fixed when mujoco is first imported."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    if shutil.which("xvfb-run") is None:
+        pytest.skip("xvfb-run not installed")
+    script = (
+        "import numpy as np, football_env\n"
+        "env = football_env.parallel_env(render_mode='human', time_limit=0.3)\n"
+        "env.reset(seed=0)\n"
+        "[env.step({a: np.zeros(56) for a in env.agents}) for _ in range(5)]\n"
+        "print('viewer', env._renderer._viewer.is_running())\n"
+        "env.close()\n"
+    )
+    env = dict(os.environ, MUJOCO_GL="glfw", PYOPENGL_PLATFORM="")
+    out = subprocess.run(["xvfb-run", "-a", sys.executable, "-c", script], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "viewer True" in out.stdout
