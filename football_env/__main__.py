@@ -69,7 +69,12 @@ def main(argv=None) -> dict:
                 possession[infos[agents[0]]["possession"]] += 1
             if writer and steps % args.video_every == 0:
                 tick = time.perf_counter()
-                writer.append_data(env.render())
+                try:
+                    writer.append_data(env.render())
+                except RuntimeError as error:  # no offscreen GL here: play on without video
+                    print(f"no video: {error}")
+                    writer.close()
+                    writer = None
                 render_seconds += time.perf_counter() - tick
     finally:
         if writer:
