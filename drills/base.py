@@ -239,7 +239,7 @@ class DrillEnv(gym.Env):
         if self._episode_over:
             raise RuntimeError("step() called after the episode ended; call reset() first")
         s = self.scene
-        action = np.clip(check_action("player", action, s.num_actuators), -1.0, 1.0)
+        action = check_action("player", action, s.num_actuators)
         s.data.ctrl[s.actuator_ids[0]] = action
         self.observations.prev_action[0] = action
         unstable = simulate(s, self.contacts, self._on_substep)

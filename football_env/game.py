@@ -107,9 +107,8 @@ class FootballGame:
         self.contacts = ContactTracker(self.scene)
         self.observations = ObservationBuilder(self.scene, arena_frame=arena_frame)
         self.rewards = RewardChannels(self.scene)
-        self.action_low = -1.0
-        self.action_high = 1.0
         self.step_count = 0
+        self.unstable = False  # the last step blew up
         self.last_touch = -1
         self.last_goal = 0
         self.goals = np.zeros(2, dtype=np.int64)
@@ -129,6 +128,7 @@ class FootballGame:
         mujoco.mj_resetData(s.model, s.data)
         s.set_pitch(*self.sample_pitch(rng))
         self.step_count = 0
+        self.unstable = False
         self.goals[:] = 0
         self.contacts.begin_step()
         self.kick_off()
@@ -145,9 +145,9 @@ class FootballGame:
 
     # ------------------------------------------------------------------- step
     def step(self, actions: np.ndarray) -> StepOutcome:
-        """Advances one control step with ``actions`` (n, num_actuators) already validated."""
+        """Advances one control step with ``actions`` (n, num_actuators), validated and
+        clipped by ``validation.check_action``."""
         s, d = self.scene, self.scene.data
-        actions = np.clip(actions, self.action_low, self.action_high)
         d.ctrl[s.actuator_ids] = actions
         self.observations.prev_action[:] = actions
         self.contacts.begin_step()
@@ -157,7 +157,7 @@ class FootballGame:
             self.contacts.after_substep()
             goals.append(s.goal_scored())
 
-        unstable = s.step_physics(after_substep)
+        unstable = self.unstable = s.step_physics(after_substep)
         goal = next((g for g in goals if g), 0)
         self.contacts.end_step()
         self.step_count += 1
@@ -192,9 +192,10 @@ class FootballGame:
         return self.scene.pitch
 
     def observe(self) -> dict[str, np.ndarray]:
+        """All players' observations; after a blow-up, non-finite values become 0."""
         obs = self.observations.build()
-        for value in obs.values():
-            if not np.isfinite(value).all():
+        if self.unstable:
+            for value in obs.values():
                 np.nan_to_num(value, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return obs
 

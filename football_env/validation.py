@@ -6,9 +6,8 @@ import numpy as np
 
 
 def check_action(agent: str, action, size: int) -> np.ndarray:
-    """Returns ``action`` as a float64 (size,) array, or raises a ``ValueError``.
-
-    Actions must be finite; values outside [-1, 1] are clipped later (documented).
+    """Returns ``action`` as a float64 (size,) array clipped to [-1, 1] (the documented
+    treatment of out-of-range actions), or raises a ``ValueError`` naming the problem.
     """
     try:
         array = np.asarray(action, dtype=np.float64)
@@ -18,4 +17,4 @@ def check_action(agent: str, action, size: int) -> np.ndarray:
         raise ValueError(f"action for {agent!r} must have shape ({size},), got {array.shape}")
     if not np.isfinite(array).all():
         raise ValueError(f"action for {agent!r} contains NaN or inf: {array}")
-    return array
+    return np.clip(array, -1.0, 1.0)

@@ -210,7 +210,7 @@ class TrackingEnv(gym.Env):
         ``football_env.game.FootballGame.step``.
         """
         s, m, d = self.scene, self.scene.model, self.scene.data
-        ctrl = np.clip(check_action("walker", action, s.num_actuators), -1.0, 1.0)
+        ctrl = check_action("walker", action, s.num_actuators)
         d.ctrl[s.actuator_ids[0]] = ctrl
         self.builder.prev_action[0] = ctrl
         for _ in range(s.n_substeps):
