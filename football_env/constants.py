@@ -44,8 +44,3 @@ MAX_SPAWN_RETRIES = 100
 #: Steps a fallen player must stay off the ground to count as upright again
 #: (appendix "Behavior Statistics", footnote on *Upright*).
 FALLEN_RECOVERY_STEPS = 10
-
-#: Distance (m) used by the close-to-ball and crowding statistics (appendix).
-CLOSE_TO_BALL_DISTANCE = 2.0
-
-TEAMS = ("home", "away")

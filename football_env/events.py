@@ -30,21 +30,18 @@ class ContactTracker:
         self.scene = scene
         n = scene.num_players
         self.touch = np.zeros(n, dtype=bool)
-        self.ground = np.zeros(n, dtype=bool)
         self.fallen = np.zeros(n, dtype=bool)
         self._steps_clear = np.full(n, constants.FALLEN_RECOVERY_STEPS, dtype=np.int64)
         self._ball_near = True
 
     def reset(self) -> None:
         """Everyone upright at a kick-off (the touches of the current step are kept)."""
-        self.ground[:] = False
         self.fallen[:] = False
         self._steps_clear[:] = constants.FALLEN_RECOVERY_STEPS
 
     def begin_step(self) -> None:
         s = self.scene
         self.touch[:] = False
-        self.ground[:] = False
         offsets = s.data.xpos[s.root_body] - s.ball_pos()
         self._ball_near = bool((np.einsum("nd,nd->n", offsets, offsets)
                                 < TOUCH_RANGE ** 2).any())
@@ -68,13 +65,13 @@ class ContactTracker:
 
     def end_step(self) -> None:
         """Reads upper-body ground contacts; updates the fallen flags (10-step rule)."""
+        s = self.scene
+        ground = np.zeros(s.num_players, dtype=bool)
         g = self._contacts()
         if g is not None:
-            s = self.scene
             body = np.concatenate([g[g[:, 0] == s.ground_geom, 1],
                                    g[g[:, 1] == s.ground_geom, 0]])
-            body = body[s.geom_upper_body[body]]
-            self.ground[s.geom_player[body]] = True
-        self._steps_clear = np.where(self.ground, 0, self._steps_clear + 1)
+            ground[s.geom_player[body[s.geom_upper_body[body]]]] = True
+        self._steps_clear = np.where(ground, 0, self._steps_clear + 1)
         recovering = self._steps_clear < constants.FALLEN_RECOVERY_STEPS
-        self.fallen = self.ground | (self.fallen & recovering)
+        self.fallen = ground | (self.fallen & recovering)

@@ -12,8 +12,6 @@ index per group. Every key is documented in ``docs/observations.md``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 from gymnasium import spaces
 
@@ -51,10 +49,6 @@ def proprioception_keys(scene: Scene) -> tuple[str, ...]:
     keys += ["world_zaxis", "sensors_accelerometer", "sensors_velocimeter", "sensors_gyro",
              "prev_action"]
     return tuple(keys)
-
-
-def football_context_keys() -> tuple[str, ...]:
-    return BALL_KEYS + ARENA_KEYS
 
 
 def to_egocentric(delta: np.ndarray, xmat: np.ndarray) -> np.ndarray:
@@ -203,13 +197,3 @@ class ObservationBuilder:
             else:
                 out[key], k_mid = mids[:, k_mid], k_mid + 1
         return out
-
-
-def flatten_order(space: spaces.Dict, keys: Sequence[str]) -> list[tuple[str, int]]:
-    """(key, size) pairs in flattening order."""
-    return [(k, int(np.prod(space[k].shape))) for k in keys]
-
-
-def flatten(obs: dict[str, np.ndarray], keys: Sequence[str]) -> np.ndarray:
-    """Concatenates one player's observation dict in ``keys`` order."""
-    return np.concatenate([np.ravel(obs[k]) for k in keys]).astype(np.float32, copy=False)

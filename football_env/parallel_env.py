@@ -27,7 +27,6 @@ from pettingzoo import ParallelEnv
 
 from football_env import constants
 from football_env.game import FootballGame, uniform_spawn
-from football_env.observations import flatten
 from football_env.render import MatchRenderer
 from football_env.validation import check_action
 
@@ -82,14 +81,7 @@ class FootballParallelEnv(ParallelEnv):
         render_width: int = 640,
         render_height: int = 480,
     ):
-        self._kwargs = dict(
-            team_size=team_size, walker=walker, walker_version=walker_version,
-            time_limit=time_limit, terminate_on_goal=terminate_on_goal,
-            physics_timestep=physics_timestep, control_timestep=control_timestep,
-            flatten_observations=flatten_observations, pitch_half_size=pitch_half_size,
-            spawner=spawner, arena_frame=arena_frame, render_mode=render_mode,
-            render_width=render_width, render_height=render_height,
-        )
+        self._kwargs = {k: v for k, v in locals().items() if k != "self"}
         view_keys = ("flatten_observations", "render_mode", "render_width", "render_height")
         self.game = FootballGame(**{k: v for k, v in self._kwargs.items() if k not in view_keys})
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / control_timestep)))
@@ -111,7 +103,6 @@ class FootballParallelEnv(ParallelEnv):
         self._agent_action_space = spaces.Box(-1.0, 1.0, (self._num_actuators,), np.float32)
         state_size = len(self._state_vector())
         self.state_space = spaces.Box(-np.inf, np.inf, (state_size,), np.float64)
-        self._episode_over = True
 
     # ----------------------------------------------------------------- spaces
     @functools.cache  # noqa: B019 - one entry per agent, as PettingZoo advises
@@ -134,12 +125,11 @@ class FootballParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
         self.game.reset(self._rng)
         self.agents = list(self.possible_agents)
-        self._episode_over = False
         infos = {a: self._info_base() for a in self.agents}
         return self._observations(), infos
 
     def step(self, actions: dict[str, Any]):
-        if self._episode_over:
+        if not self.agents:  # before the first reset, or the episode ended
             raise RuntimeError("step() called after the episode ended; call reset() first")
         unknown = set(actions) - set(self.possible_agents)
         if unknown:
@@ -176,7 +166,6 @@ class FootballParallelEnv(ParallelEnv):
             infos[a] = info
         observations = self._observations()
         if outcome.terminated or outcome.truncated:
-            self._episode_over = True
             self.agents = []
         if self.render_mode == "human":
             self.render()
@@ -193,11 +182,12 @@ class FootballParallelEnv(ParallelEnv):
 
     def _observations(self) -> dict[str, Any]:
         batch = self.game.observe()
-        out = {}
-        for i, agent in enumerate(self.possible_agents):
-            obs = {k: v[i] for k, v in batch.items()}
-            out[agent] = flatten(obs, self.observation_keys) if self.flatten_observations else obs
-        return out
+        agents = self.possible_agents
+        if self.flatten_observations:
+            flat = np.concatenate([batch[k].reshape(len(agents), -1)
+                                   for k in self.observation_keys], axis=1)
+            return dict(zip(agents, flat))
+        return {agent: {k: v[i] for k, v in batch.items()} for i, agent in enumerate(agents)}
 
     # ------------------------------------------------------------ game state
     def _state_vector(self) -> np.ndarray:
@@ -265,7 +255,6 @@ class FootballParallelEnv(ParallelEnv):
             "rng": self._rng.bit_generator.state,
             "game_rng": self.game.rng.bit_generator.state,
             "agents": list(self.agents),
-            "episode_over": self._episode_over,
             "physics": (d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.ctrl.copy(),
                         d.qacc_warmstart.copy(), d.time),
             "pitch": (self.game.pitch.half_length, self.game.pitch.half_width),
@@ -284,7 +273,6 @@ class FootballParallelEnv(ParallelEnv):
         self.game.rng = np.random.default_rng()
         self.game.rng.bit_generator.state = state["game_rng"]
         self.agents = state["agents"]
-        self._episode_over = state["episode_over"]
         self.game.scene.set_pitch(*state["pitch"])
         d = self.game.scene.data
         qpos, qvel, act, ctrl, warmstart, d.time = state["physics"]

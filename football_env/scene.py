@@ -138,8 +138,6 @@ class Scene:
                        for i, g in enumerate(arena._walls)]
         box_bodies = [_isolate_geom(worldbody, g, f"field_box_{i}")
                       for i, g in enumerate(arena._field_box)]
-        self._arena, self._ball_entity, self._walkers = arena, ball, walkers
-        self._task = task
         physics = mjcf.Physics.from_mjcf_model(root)
         self._physics = physics  # keeps dm_control's binding alive for index lookups
         self.model: mujoco.MjModel = physics.model.ptr
@@ -204,7 +202,6 @@ class Scene:
         self.upright_z = float(walkers[0].upright_pose.xpos[2])
         self.upright_quat = np.array(walkers[0].upright_pose.xquat, dtype=float)
         self.upright_quat /= np.linalg.norm(self.upright_quat)
-        self.qpos0 = m.qpos0.copy()
 
         humanoid = self.walker_kind == "humanoid"
         self.end_effector_body = np.stack(
@@ -253,7 +250,6 @@ class Scene:
                 self.geom_upper_body[[g for g in ids if g not in lower]] = True
             else:
                 self.geom_upper_body[ids] = False  # BoxHead rolls on its body
-        self.player_geoms = [np.flatnonzero(self.geom_player == i) for i in range(self.num_players)]
 
         # Pitch elements moved in place by ``set_pitch``.
         self.wall_body = np.array([bind(b).element_id for b in wall_bodies])
@@ -361,10 +357,6 @@ class Scene:
         m.cam_fovy[self.top_camera] = (360 / np.pi) * np.arctan2(1.1 * max(size), 95.0)
 
     # ---------------------------------------------------------------- geometry
-    def goal_mouth_x(self) -> tuple[float, float]:
-        """x of the home and away goal lines (the field's ends)."""
-        return -self.pitch.field_half_length, self.pitch.field_half_length
-
     def goal_centres(self) -> np.ndarray:
         """(2, 3) centres of the home and away goal detectors (dm_control ``Goal.mid``)."""
         depth, _, height = constants.GOAL_SIZE
