@@ -14,7 +14,6 @@ Actions: 56 desired joint positions; NaN/inf or a wrong shape raise ``ValueError
 from __future__ import annotations
 
 import copy
-from collections.abc import Callable
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -33,24 +32,6 @@ from football_env.validation import check_action
 
 #: Metres a placed player keeps from the hoardings.
 _WALL_CLEARANCE = 0.5
-
-
-def simulate(scene: Scene, contacts: ContactTracker,
-             on_substep: Callable[[], None] | None = None) -> bool:
-    """Advances one control step (controls already written); True when physics went unstable.
-
-    ``Scene.step_physics`` with the contact tracker, as in ``FootballGame.step``.
-    """
-    contacts.begin_step()
-
-    def after_substep() -> None:
-        contacts.after_substep()
-        if on_substep is not None:
-            on_substep()
-
-    unstable = scene.step_physics(after_substep)
-    contacts.end_step()
-    return unstable
 
 
 class DrillEnv(gym.Env):
@@ -242,7 +223,7 @@ class DrillEnv(gym.Env):
         action = check_action("player", action, s.num_actuators)
         s.data.ctrl[s.actuator_ids[0]] = action
         self.observations.prev_action[0] = action
-        unstable = simulate(s, self.contacts, self._on_substep)
+        unstable = self.contacts.step_physics(self._on_substep)
         self.step_count += 1
         touched = bool(self.contacts.touch[0])
         self.touches += touched

@@ -12,6 +12,8 @@ at the end of each control step) and upright again after
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from football_env import constants
@@ -62,6 +64,20 @@ class ContactTracker:
         if other.size:
             owners = s.geom_player[other]
             self.touch[owners[owners >= 0]] = True
+
+    def step_physics(self, on_substep: Callable[[], None] | None = None) -> bool:
+        """One control step of the scene's physics with its contacts tracked (and
+        ``on_substep`` called after each substep); True if the physics blew up."""
+        self.begin_step()
+
+        def after_substep() -> None:
+            self.after_substep()
+            if on_substep is not None:
+                on_substep()
+
+        unstable = self.scene.step_physics(after_substep)
+        self.end_step()
+        return unstable
 
     def end_step(self) -> None:
         """Reads upper-body ground contacts; updates the fallen flags (10-step rule)."""

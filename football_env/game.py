@@ -150,16 +150,10 @@ class FootballGame:
         s, d = self.scene, self.scene.data
         d.ctrl[s.actuator_ids] = actions
         self.observations.prev_action[:] = actions
-        self.contacts.begin_step()
         goals = []
-
-        def after_substep() -> None:
-            self.contacts.after_substep()
-            goals.append(s.goal_scored())
-
-        unstable = self.unstable = s.step_physics(after_substep)
+        unstable = self.unstable = self.contacts.step_physics(
+            lambda: goals.append(s.goal_scored()))
         goal = next((g for g in goals if g), 0)
-        self.contacts.end_step()
         self.step_count += 1
         touched = np.flatnonzero(self.contacts.touch)
         if touched.size:

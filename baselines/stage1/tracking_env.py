@@ -206,18 +206,16 @@ class TrackingEnv(gym.Env):
     def apply(self, action) -> bool:
         """One control step of the physics with ``action`` (clipped to [-1, 1]); False if unstable.
 
-        dm_control's legacy substep order (``mj_step2`` then ``mj_step1``), as
-        ``football_env.game.FootballGame.step``.
+        ``Scene.step_physics``, as football and the drills step (a MuJoCo
+        instability warning also counts as unstable).
         """
-        s, m, d = self.scene, self.scene.model, self.scene.data
+        s = self.scene
         ctrl = check_action("walker", action, s.num_actuators)
-        d.ctrl[s.actuator_ids[0]] = ctrl
+        s.data.ctrl[s.actuator_ids[0]] = ctrl
         self.builder.prev_action[0] = ctrl
-        for _ in range(s.n_substeps):
-            mujoco.mj_step2(m, d)
-            mujoco.mj_step1(m, d)
+        unstable = s.step_physics()
         self._walker_now = self._read_walker()
-        return bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+        return not unstable
 
     def proprioception(self) -> dict[str, np.ndarray]:
         """The proprioceptive part of the observation (no reference)."""
