@@ -32,7 +32,7 @@ class MatchRenderer:
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
 
-    def _aim(self, data: mujoco.MjData, target: np.ndarray, half_length: float) -> None:
+    def _aim(self, target: np.ndarray, half_length: float) -> None:
         self.camera.lookat[:] = (0.5 * target[0], 0.5 * target[1], 0.5)
         self.camera.distance = 0.9 * half_length + 6.0
 
@@ -43,7 +43,7 @@ class MatchRenderer:
         ``decorate(scene)`` may add visual-only geoms (targets, traces) to the
         ``MjvScene`` after it is filled from ``data``.
         """
-        self._aim(data, target, half_length)
+        self._aim(target, half_length)
         if self.mode == "rgb_array":
             if self._renderer is None:
                 visual = self.model.vis.global_
