@@ -1,30 +1,14 @@
-"""Small file helpers shared by the Stage 1 commands: atomic writes and the mocap path."""
+"""The mocap path of the Stage 1 commands (atomic writes live in ``baselines.common.files``)."""
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
+
+from baselines.common.files import atomic_path  # noqa: F401  (re-exported until callers move)
 
 #: Environment variable naming the folder of CMU ASF/AMC files.
 MOCAP_ENV = "HUMANOID_FOOTBALL_MOCAP"
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yields a temporary path next to ``path``; on success ``os.replace`` moves it there."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def default_mocap_dir() -> Path | None:
