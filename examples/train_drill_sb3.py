@@ -16,7 +16,6 @@ return, the paper's fitness (sum of ``info["fitness"]``) and episode length.
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from pathlib import Path
 
@@ -29,17 +28,15 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
 import drills
+from baselines.common.files import atomic_path
 
 ALGORITHMS = {"ppo": PPO, "sac": SAC}
 
 
 def save_atomically(model, path: Path) -> None:
-    """Writes ``path`` through a temporary file and a rename, so it is never half-written."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
+    """Writes ``path`` through ``baselines.common.files.atomic_path``: never half-written."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
         model.save(f)
-    os.replace(tmp, path)
 
 
 class ProgressAndCheckpoint(BaseCallback):

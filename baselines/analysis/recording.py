@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import json
 import os
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from baselines.common.files import atomic_path
 
 FORMAT_VERSION = 1
 PITCH_FIELDS = ("length", "width", "goal_width", "goal_height")
@@ -126,9 +127,8 @@ class Recording:
 
 
 def save_recording(rec: Recording, path: str | os.PathLike[str]) -> Path:
-    """Write ``rec`` to ``path`` as compressed npz, atomically (temp file + ``os.replace``)."""
+    """Write ``rec`` to ``path`` as compressed npz, atomically (``baselines.common.files``)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     arrays: dict[str, np.ndarray] = {name: np.asarray(getattr(rec, name)) for name in _ARRAY_FIELDS
                                      if getattr(rec, name) is not None}
     if rec.qpos is not None:
@@ -143,14 +143,8 @@ def save_recording(rec: Recording, path: str | os.PathLike[str]) -> Path:
         "metadata": rec.metadata,
     }
     arrays["header"] = np.array(json.dumps(header))
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        with open(tmp, "xb") as f:
-            np.savez_compressed(f, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez_compressed(f, **arrays)
     return path
 
 

@@ -21,6 +21,7 @@ from baselines.analysis.obso import (
 )
 from baselines.analysis.recording import Recording, load_recording
 from baselines.analysis.registry import STATISTICS
+from baselines.common.files import atomic_path
 
 
 @dataclass(frozen=True)
@@ -56,9 +57,8 @@ def select_moment(recs: Sequence[Recording]) -> Moment:
 
 
 def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
 
 
 def statistics_table(summaries: Mapping[str, TeamSummary]) -> str:

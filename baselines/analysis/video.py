@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from baselines.analysis.recording import Recording
+from baselines.common.files import atomic_path
 
 REPLAY_SETTINGS = ("walker", "walker_version")
 
@@ -38,19 +39,14 @@ def replay_frames(rec: Recording, env: Any, stride: int = 1) -> Iterator[np.ndar
 
 def write_frames(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: float
                  ) -> Path:
-    """Encode RGB frames to an mp4 at ``path`` (temp file + ``os.replace``)."""
+    """Encode RGB frames to an mp4 at ``path``, atomically (``baselines.common.files``)."""
     import imageio.v2 as imageio
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix or '.mp4'}")
-    try:
-        with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=2) as writer:
-            for frame in frames:
-                writer.append_data(frame)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    with atomic_path(path) as tmp, imageio.get_writer(
+            tmp, format="FFMPEG", fps=fps, codec="libx264", macro_block_size=2) as writer:
+        for frame in frames:
+            writer.append_data(frame)
     return path
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from baselines.common.files import atomic_path
 from baselines.mocap.humanoid import ROOT_QPOS
 
 
@@ -115,8 +116,6 @@ def cut_snippets(clip: Clip, min_seconds: float = 4.0, max_seconds: float = 8.0,
 
 def save_clips(path: str | Path, clips: list[Clip], **attrs) -> None:
     """Writes clips to one ``.npz`` (see docs/stage1.md "Clip file"), atomically."""
-    from baselines.stage1.io import atomic_path
-
     if not clips:
         raise ValueError("no clips to save")
     arrays: dict[str, np.ndarray] = {

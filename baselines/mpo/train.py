@@ -8,13 +8,35 @@ talk through ``Actor.act``/``Actor.load_policy``, ``SequenceReplay.add``/``sampl
 Replay ratio bookkeeping: the number of learner updates due is a pure function of the number
 of environment steps (``updates_due``), so a run resumed from a checkpoint performs exactly the
 updates an uninterrupted run would.
+
+Checkpoints (``checkpoint.pt``) hold plain types and tensors only (the config as JSON, replay
+arrays as tensors) and are read with ``torch.load(weights_only=True)``, so a crafted file cannot
+run code. What a resume restores and what it cannot:
+
+* restored exactly: learner (networks, targets, duals, optimisers), replay, counters, history,
+  the replay-sampling, torch and actor RNGs;
+* not stored: the environments' internal state, the in-flight observations, the actors'
+  recurrent state and the adders' partial sequences. A resumed run therefore starts a new
+  episode in every env (seeded ``seed + 1000 i + episodes``, as after any episode end).
+
+So that this loses nothing, a due checkpoint is written at the first step where *every* env has
+just ended its episode (always the case soon with ``num_envs=1``); such a checkpoint is marked
+``exact`` and a run resumed from it equals the uninterrupted run (same parameters). If no common
+episode end comes within a further ``checkpoint_every`` steps (several envs, long episodes), or
+at the end of ``train()``, the checkpoint is written mid-episode, marked inexact, and resuming
+from it warns: the interrupted episodes are cut short (their partial sequences and final
+transitions are lost) and later episodes see different seeds than in an uninterrupted run.
+
+A checkpoint made with a different configuration (seed, batch size, networks, ...) is refused:
+only ``RESUMABLE_CONFIG_CHANGES`` may differ.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
-import tempfile
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +47,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from baselines.common.files import atomic_path, remove_stale_temporaries
 from baselines.mpo.actor import Actor
 from baselines.mpo.config import ENV_REWARD, MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
@@ -32,6 +55,9 @@ from baselines.mpo.priors import PriorPolicy
 from baselines.mpo.replay import SequenceAdder, SequenceReplay
 
 CHECKPOINT_NAME = "checkpoint.pt"
+CHECKPOINT_FORMAT = "humanoid-football/mpo-checkpoint/2"
+#: Config fields a resumed run may change (they do not affect what is learned).
+RESUMABLE_CONFIG_CHANGES = frozenset({"eval_every", "eval_episodes", "checkpoint_every"})
 
 
 def extract_rewards(
@@ -58,20 +84,18 @@ def updates_due(env_steps: int, config: MPOConfig) -> int:
 
 
 def save_atomic(obj: Any, path: str | os.PathLike[str]) -> None:
-    """torch.save to a temporary file in the same directory, fsync, then os.replace."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    """``torch.save`` through ``baselines.common.files.atomic_path`` (fsynced before the rename)."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        torch.save(obj, f)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def config_differences(stored: dict[str, Any], current: dict[str, Any]) -> list[str]:
+    """``field: stored -> current`` for every config field that differs (JSON-normalised)."""
+    stored, current = json.loads(json.dumps(stored)), json.loads(json.dumps(current))
+    return [f"{k}: {stored.get(k)!r} -> {current.get(k)!r}"
+            for k in sorted(set(stored) | set(current)) if stored.get(k) != current.get(k)]
 
 
 @dataclass
@@ -124,8 +148,10 @@ class Trainer:
         self.history = History()
         self.last_stats: dict[str, float] = {}
         self.checkpoint_path = Path(checkpoint_dir) / CHECKPOINT_NAME if checkpoint_dir else None
-        if self.checkpoint_path is not None and self.checkpoint_path.exists():
-            self.load_checkpoint(self.checkpoint_path)
+        if self.checkpoint_path is not None:
+            remove_stale_temporaries(self.checkpoint_path.parent)
+            if self.checkpoint_path.exists():
+                self.load_checkpoint(self.checkpoint_path)
 
     # ----------------------------------------------------------------------------- acting
     def _reset_env(self, i: int) -> Any:
@@ -162,6 +188,7 @@ class Trainer:
         ep_return = np.zeros(n)
         bar = tqdm(total=total_env_steps, initial=c.env_steps, disable=not progress,
                    desc="mpo", unit="step", dynamic_ncols=True)
+        due_since: int | None = None  # env steps when a checkpoint fell due, if pending
         while c.env_steps < total_env_steps:
             out = self.actor.act(_stack(obs), state)
             done = np.zeros(n, bool)
@@ -194,13 +221,18 @@ class Trainer:
                 bar.set_postfix(eval_return=f"{self.history.evals[-1][1]:.1f}",
                                 updates=c.learner_steps)
             if (self.checkpoint_path is not None and cfg.checkpoint_every
-                    and c.env_steps // cfg.checkpoint_every > prev_steps // cfg.checkpoint_every):
-                self.save_checkpoint(self.checkpoint_path)
+                    and c.env_steps // cfg.checkpoint_every > prev_steps // cfg.checkpoint_every
+                    and due_since is None):
+                due_since = c.env_steps
+            if due_since is not None and (
+                    done.all() or c.env_steps - due_since >= cfg.checkpoint_every):
+                self.save_checkpoint(self.checkpoint_path, exact=bool(done.all()))
+                due_since = None
             if callback is not None:
                 callback(self)
         bar.close()
         if self.checkpoint_path is not None:
-            self.save_checkpoint(self.checkpoint_path)
+            self.save_checkpoint(self.checkpoint_path, exact=False)
         return self.history
 
     # ----------------------------------------------------------------------------- learning
@@ -216,11 +248,18 @@ class Trainer:
         self.actor.load_policy(self.learner.policy_state_dict())
 
     # ----------------------------------------------------------------------------- checkpoints
-    def state_dict(self) -> dict[str, Any]:
+    def state_dict(self, exact: bool = False) -> dict[str, Any]:
+        """Plain types and tensors only (loadable with ``weights_only=True``)."""
+        replay = None
+        if self.config.checkpoint_replay:
+            replay = self.replay.state_dict()
+            replay["data"] = {k: torch.from_numpy(v) for k, v in replay["data"].items()}
         return {
-            "config": self.config.to_dict(),
+            "format": CHECKPOINT_FORMAT,
+            "exact": bool(exact),
+            "config": json.dumps(self.config.to_dict()),
             "learner": self.learner.state_dict(),
-            "replay": self.replay.state_dict() if self.config.checkpoint_replay else None,
+            "replay": replay,
             "counters": dataclasses.asdict(self.counters),
             "history": dataclasses.asdict(self.history),
             "rng": self.rng.bit_generator.state,
@@ -228,15 +267,37 @@ class Trainer:
             "actor_rng": self.actor.generator.get_state(),
         }
 
-    def save_checkpoint(self, path: str | os.PathLike[str]) -> None:
-        save_atomic(self.state_dict(), path)
+    def save_checkpoint(self, path: str | os.PathLike[str], exact: bool = False) -> None:
+        """Writes the checkpoint atomically; ``exact``: every env just ended its episode."""
+        save_atomic(self.state_dict(exact), path)
 
     def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
-        state = torch.load(path, weights_only=False)
+        """Restores a checkpoint (``weights_only`` load); refuses one of another configuration."""
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as error:
+            raise ValueError(f"{path}: not a readable MPO checkpoint ({error})") from error
+        if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+            found = state.get("format") if isinstance(state, dict) else type(state).__name__
+            raise ValueError(f"{path}: checkpoint format {found!r}, expected "
+                             f"{CHECKPOINT_FORMAT!r}; start a new checkpoint dir")
+        changed = [d for d in config_differences(json.loads(state["config"]),
+                                                 self.config.to_dict())
+                   if d.split(":")[0] not in RESUMABLE_CONFIG_CHANGES]
+        if changed:
+            raise ValueError(f"{path} was made with another configuration ("
+                             + "; ".join(changed) + "): resume with the same configuration or "
+                             "use a new checkpoint dir")
+        if not state["exact"]:
+            warnings.warn(f"{path} was written mid-episode: the resumed run restarts every "
+                          "environment, so it is not identical to an uninterrupted run "
+                          "(see baselines.mpo.train)", RuntimeWarning, stacklevel=2)
         self.learner.load_state_dict(state["learner"])
         self.actor.load_policy(self.learner.policy_state_dict())
         if state["replay"] is not None:
-            self.replay.load_state_dict(state["replay"])
+            replay = dict(state["replay"])
+            replay["data"] = {k: v.numpy() for k, v in replay["data"].items()}
+            self.replay.load_state_dict(replay)
         self.counters = Counters(**state["counters"])
         self.history = History(
             evals=[tuple(e) for e in state["history"]["evals"]],

@@ -14,8 +14,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from baselines.common.files import atomic_path
 from baselines.npmp.model import NPMP
-from baselines.stage1.io import atomic_path
 
 DECODER_FORMAT = "humanoid-football/npmp-decoder/1"
 

@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from baselines.common.files import atomic_path
+from baselines.npmp.config import NPMPConfig
+from baselines.npmp.data import Rollout
 from baselines.npmp.export import decoder_metadata, save_decoder
 from baselines.npmp.model import NPMP
-from baselines.stage1.config import NPMPConfig
-from baselines.stage1.io import atomic_path
-from baselines.stage1.rollouts import Rollout
 
 
 def holdout_snippets(names: list[str], fraction: float, seed: int = 0) -> list[str]:

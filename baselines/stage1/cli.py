@@ -13,8 +13,9 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from baselines.common.files import atomic_path
 from baselines.stage1.config import PRESETS, Stage1Config
-from baselines.stage1.io import atomic_path, default_mocap_dir
+from baselines.stage1.io import default_mocap_dir
 
 
 def _config(args) -> Stage1Config:

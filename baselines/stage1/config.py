@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+from baselines.npmp.config import NPMPConfig
+
 
 @dataclass
 class DataConfig:
@@ -41,21 +43,6 @@ class TrackConfig:
 class RolloutConfig:
     rollouts_per_expert: int = 100
     action_noise: float = 0.1
-
-
-@dataclass
-class NPMPConfig:
-    latent_size: int = 60
-    encoder_hidden: tuple[int, ...] = (1024, 1024)
-    decoder_hidden: tuple[int, ...] = (1024, 1024, 1024)
-    beta: float = 0.01
-    ar_alpha: float = 0.95
-    window: int = 32
-    batch_size: int = 256
-    steps: int = 200_000
-    learning_rate: float = 1e-4
-    checkpoint_every: int = 2_000
-    holdout_fraction: float = 0.2
 
 
 @dataclass

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.common.files import atomic_path
 from baselines.mocap.clip import Clip
 from baselines.stage1.config import Stage1Config
-from baselines.stage1.io import atomic_path
 from baselines.stage1.tracking_env import expert_env
 
 

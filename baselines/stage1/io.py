@@ -5,8 +5,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from baselines.common.files import atomic_path  # noqa: F401  (re-exported until callers move)
-
 #: Environment variable naming the folder of CMU ASF/AMC files.
 MOCAP_ENV = "HUMANOID_FOOTBALL_MOCAP"
 

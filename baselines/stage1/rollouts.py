@@ -22,29 +22,17 @@ File format (HDF5, ``rollouts.h5``; see docs/stage1.md):
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from baselines.common.files import atomic_path
 from baselines.mocap.clip import Clip
+from baselines.npmp.data import Rollout
 from baselines.stage1.config import Stage1Config
-from baselines.stage1.io import atomic_path
 from baselines.stage1.tracking_env import REFERENCE_KEY
 
 FORMAT = "humanoid-football/stage1-rollouts/1"
-
-
-@dataclass
-class Rollout:
-    snippet: str
-    start_step: int
-    terminated: bool
-    proprio: np.ndarray
-    reference: np.ndarray
-    action: np.ndarray
-    applied_action: np.ndarray
-    reward: np.ndarray
 
 
 def rollout_expert(model, env, episodes: int, noise: float, rng: np.random.Generator,

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
+from baselines.common.files import TEMPORARY_MARKER
 from baselines.mpo import (
     Actor,
     Learner,
@@ -60,12 +63,22 @@ def test_smoke_learns_point_mass() -> None:
 
 
 def _tiny_config(**kw):
+    kw.setdefault("checkpoint_every", 100)
     return smoke_config(channels=CHANNELS, min_replay_size=90, replay_ratio=40.0,
                         encoder_sizes=(16, 16), policy_head_sizes=(16,),
-                        critic_head_sizes=(16, 16), checkpoint_every=100, **kw)
+                        critic_head_sizes=(16, 16), **kw)
 
 
-def test_killed_run_resumes_with_same_bookkeeping(tmp_path: Path) -> None:
+def _parameters(trainer: Trainer) -> dict[str, torch.Tensor]:
+    state = trainer.learner.state_dict()
+    return {f"{net}.{k}": v for net in ("policy", "critic", "target_policy", "target_critic",
+                                        "duals") for k, v in state[net].items()}
+
+
+def test_killed_run_resumes_exactly(tmp_path: Path) -> None:
+    """Checkpoints wait for an episode end, so a killed-and-resumed run equals an uninterrupted
+    one: same counters, same learner updates, same parameters."""
+    torch.set_num_threads(1)
     full = Trainer(lambda: PointMassEnv(), _tiny_config(), checkpoint_dir=tmp_path / "a")
     full.train(600, progress=False)
 
@@ -79,13 +92,60 @@ def test_killed_run_resumes_with_same_bookkeeping(tmp_path: Path) -> None:
             600, progress=False, callback=kill)
     assert [p.name for p in run_dir.iterdir()] == [CHECKPOINT_NAME]  # No temp files left.
 
+    stale = run_dir / f".{CHECKPOINT_NAME}{TEMPORARY_MARKER}abc.pt"
+    stale.write_bytes(b"half a checkpoint")
     resumed = Trainer(lambda: PointMassEnv(), _tiny_config(), checkpoint_dir=run_dir)
-    assert resumed.counters.env_steps == 300
+    assert not stale.exists()  # Cleaned at the start.
+    assert resumed.counters.env_steps == 300  # Due at 300, an episode end (episodes of 30).
     assert resumed.counters.learner_steps == updates_due(300, resumed.config) > 0
     assert len(resumed.replay) == resumed.counters.sequences_added
-    resumed.train(600, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # An exact checkpoint resumes without a warning.
+        resumed.train(600, progress=False)
     assert resumed.counters == full.counters
     assert resumed.learner.num_steps == full.learner.num_steps == updates_due(600, full.config)
+    a, b = _parameters(full), _parameters(resumed)
+    assert a.keys() == b.keys()
+    for name in a:
+        torch.testing.assert_close(b[name], a[name], rtol=0, atol=0, msg=name)
+
+
+def test_mid_episode_checkpoint_warns_on_resume(tmp_path: Path) -> None:
+    Trainer(lambda: PointMassEnv(), _tiny_config(), checkpoint_dir=tmp_path).train(
+        95, progress=False)  # The final checkpoint of train() is mid-episode.
+    with pytest.warns(RuntimeWarning, match="mid-episode"):
+        Trainer(lambda: PointMassEnv(), _tiny_config(), checkpoint_dir=tmp_path)
+
+
+def test_resume_refuses_another_config(tmp_path: Path) -> None:
+    Trainer(lambda: PointMassEnv(), _tiny_config(), checkpoint_dir=tmp_path).train(
+        60, progress=False)
+    with pytest.raises(ValueError, match=r"another configuration \(batch_size: 16 -> 8; "
+                                         r"seed: 0 -> 3\)"):
+        Trainer(lambda: PointMassEnv(), _tiny_config(seed=3, batch_size=8),
+                checkpoint_dir=tmp_path)
+    # Evaluation and checkpoint cadence may change.
+    with pytest.warns(RuntimeWarning, match="mid-episode"):
+        resumed = Trainer(lambda: PointMassEnv(),
+                          _tiny_config(eval_every=50, checkpoint_every=30), checkpoint_dir=tmp_path)
+    assert resumed.counters.env_steps == 60
+
+
+class _RunsCode:
+    def __reduce__(self):
+        return (Path.touch, (Path(os.environ["MPO_TEST_MARKER"]),))
+
+
+def test_crafted_checkpoint_does_not_run_code(tmp_path: Path, monkeypatch) -> None:
+    """A pickle payload in checkpoint.pt is refused (weights_only load), not executed."""
+    marker = tmp_path / "pwned"
+    monkeypatch.setenv("MPO_TEST_MARKER", str(marker))
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    torch.save({"format": "x", "payload": _RunsCode()}, run_dir / CHECKPOINT_NAME)
+    with pytest.raises(ValueError, match="not a readable MPO checkpoint"):
+        Trainer(lambda: PointMassEnv(), _tiny_config(), checkpoint_dir=run_dir)
+    assert not marker.exists()
 
 
 def test_recurrent_dict_learner_with_mixture_prior() -> None:
