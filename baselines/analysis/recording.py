@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -90,6 +91,49 @@ class Recording:
         if self.qpos is not None and len(self.qpos) != t:
             raise ValueError("Recording.qpos must have one row per step")
 
+    def check_values(self, where: str = "recording") -> None:
+        """Raises ``ValueError`` naming the array whose values cannot describe a match.
+
+        Float arrays must be finite, ``fallen`` / ``touch`` boolean, ``last_touch`` in
+        [-1, n), ``goal`` in {-1, 0, 1}, ``time`` non-decreasing, pitch sizes positive.
+        """
+        def bad(name: str, problem: str, mask: np.ndarray) -> ValueError:
+            rows = np.flatnonzero(np.asarray(mask).reshape(len(mask), -1).any(axis=1))
+            return ValueError(f"{where}: array {name!r} {problem} ({int(np.sum(mask))} "
+                              f"value(s), first at step {int(rows[0])})")
+
+        if not (np.isfinite(self.control_timestep) and self.control_timestep > 0):
+            raise ValueError(f"{where}: control_timestep must be positive and finite, "
+                             f"got {self.control_timestep}")
+        floats = ["time", "ball_pos", "ball_vel", "player_pos", "player_vel", "player_quat",
+                  "pitch", "rewards", "qpos"]
+        for name in floats:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            value = np.asarray(value)
+            if not np.issubdtype(value.dtype, np.number) or np.iscomplexobj(value):
+                raise ValueError(f"{where}: array {name!r} has dtype {value.dtype}, expected "
+                                 "real numbers")
+            if not np.isfinite(value).all():
+                raise bad(name, "has non-finite values (NaN or inf)", ~np.isfinite(value))
+        for name in ("fallen", "touch"):
+            value = np.asarray(getattr(self, name))
+            if value.dtype != bool and not np.isin(value, (0, 1)).all():
+                raise bad(name, "must be boolean", ~np.isin(value, (0, 1)))
+        for name, low, high in (("last_touch", -1, self.n_players - 1), ("goal", -1, 1)):
+            value = np.asarray(getattr(self, name))
+            if not np.issubdtype(value.dtype, np.integer):
+                raise ValueError(f"{where}: array {name!r} has dtype {value.dtype}, expected "
+                                 "integers")
+            if ((value < low) | (value > high)).any():
+                raise bad(name, f"has values outside [{low}, {high}]",
+                          (value < low) | (value > high))
+        if (np.diff(self.time) < 0).any():
+            raise bad("time", "must not decrease", np.r_[False, np.diff(self.time) < 0])
+        if (self.pitch <= 0).any():
+            raise bad("pitch", "sizes must be positive", self.pitch <= 0)
+
     @property
     def n_steps(self) -> int:
         """Number of recorded states (control steps + 1)."""
@@ -149,20 +193,35 @@ def save_recording(rec: Recording, path: str | os.PathLike[str]) -> Path:
 
 
 def load_recording(path: str | os.PathLike[str]) -> Recording:
-    """Load a recording written by :func:`save_recording` (no simulator needed)."""
-    with np.load(path, allow_pickle=False) as data:
-        header = json.loads(str(data["header"]))
-        if header["format_version"] > FORMAT_VERSION:
-            raise ValueError(f"{path}: format version {header['format_version']} is newer than "
-                             f"this loader ({FORMAT_VERSION})")
-        arrays = {name: data[name] for name in _ARRAY_FIELDS if name in data}
-        qpos = data["qpos"] if "qpos" in data else None
-    return Recording(
-        agents=tuple(header["agents"]),
-        team_size=int(header["team_size"]),
-        control_timestep=float(header["control_timestep"]),
-        reward_names=tuple(header["reward_names"]),
-        qpos=qpos,
-        metadata=header.get("metadata", {}),
-        **arrays,
-    )
+    """Load and validate a recording written by :func:`save_recording` (no simulator needed).
+
+    Errors name the file and the bad array (``Recording.check_values``).
+    """
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["header"]))
+            if header["format_version"] > FORMAT_VERSION:
+                raise ValueError(f"{path}: format version {header['format_version']} is newer "
+                                 f"than this loader ({FORMAT_VERSION})")
+            arrays = {name: data[name] for name in _ARRAY_FIELDS if name in data}
+            qpos = data["qpos"] if "qpos" in data else None
+        missing = [n for n in _ARRAY_FIELDS if n not in arrays and n != "rewards"]
+        if missing:
+            raise ValueError(f"{path}: not a recording, arrays {missing} are missing")
+        rec = Recording(
+            agents=tuple(header["agents"]),
+            team_size=int(header["team_size"]),
+            control_timestep=float(header["control_timestep"]),
+            reward_names=tuple(header["reward_names"]),
+            qpos=qpos,
+            metadata=header.get("metadata", {}),
+            **arrays,
+        )
+    except (OSError, EOFError, KeyError, TypeError, json.JSONDecodeError, zipfile.BadZipFile,
+            ValueError) as error:
+        if str(path) in str(error):
+            raise
+        raise ValueError(f"{path}: not a readable recording ({type(error).__name__}: "
+                         f"{error})") from error
+    rec.check_values(str(path))
+    return rec

@@ -55,3 +55,45 @@ def test_builder_collects_states_and_reward_channels() -> None:
     np.testing.assert_array_equal(rec.qpos[2], np.arange(9.0) + 2)
     np.testing.assert_array_equal(rec.last_touch, [0, 1, 2])
     assert rec.team_label(0) == "x" and rec.team_label(1) == "away"
+
+
+def _saved(tmp_path, name="m.npz", **arrays):
+    stage = Stage(12)
+    for key, value in arrays.items():
+        setattr(stage, key, value)
+    return save_recording(stage.build(), tmp_path / name)
+
+
+def test_nan_positions_are_refused_on_load_naming_the_array(tmp_path) -> None:
+    """Before: ``analysis report`` failed deep inside with 'cannot convert float NaN'."""
+    from baselines.analysis.cli import main
+
+    player_pos = Stage(12).player_pos.copy()
+    player_pos[5, 1, 0] = np.nan
+    path = _saved(tmp_path, player_pos=player_pos)
+    message = rf"{path}: array 'player_pos' has non-finite values .*first at step 5"
+    with pytest.raises(ValueError, match=message):
+        load_recording(path)
+    with pytest.raises(ValueError, match=message):
+        main(["report", str(path), "--out", str(tmp_path / "report")])
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("ball_pos", np.full((12, 3), np.inf), "'ball_pos' has non-finite"),
+    ("last_touch", np.full(12, 7), r"'last_touch' has values outside \[-1, 3\]"),
+    ("goal", np.full(12, 2), r"'goal' has values outside \[-1, 1\]"),
+    ("time", np.arange(12)[::-1] * 0.03, "'time' must not decrease"),
+    ("fallen", np.full((12, 4), 3), "'fallen' must be boolean"),
+])
+def test_bad_arrays_are_named(tmp_path, name, value, message) -> None:
+    path = _saved(tmp_path, **{name: value})
+    with pytest.raises(ValueError, match=message):
+        load_recording(path)
+
+
+def test_corrupt_recording_names_the_file(tmp_path) -> None:
+    path = _saved(tmp_path)
+    bad = tmp_path / "cut.npz"
+    bad.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(ValueError, match="cut.npz: not a readable recording"):
+        load_recording(bad)
