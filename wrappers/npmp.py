@@ -15,7 +15,7 @@ N(0, I), the stationary marginal of the AR(1) latent prior.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,79 @@ import numpy as np
 from gymnasium import spaces
 
 DECODER_FORMAT = "humanoid-football/npmp-decoder/1"
+
+
+def mlp_shapes(inputs: int, hidden: Sequence[int], outputs: int) -> dict[str, tuple[int, ...]]:
+    """Shapes of ``layers.<i>.weight`` (out, in) / ``.bias`` (out,) of an MLP."""
+    sizes = [int(inputs), *(int(h) for h in hidden), int(outputs)]
+    if any(n < 1 for n in sizes):
+        raise ValueError(f"layer sizes must be positive, got {sizes}")
+    shapes: dict[str, tuple[int, ...]] = {}
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
+        shapes[f"layers.{i}.weight"], shapes[f"layers.{i}.bias"] = (b, a), (b,)
+    return shapes
+
+
+def decoder_shapes(metadata: Mapping[str, Any]) -> dict[str, tuple[int, ...]]:
+    """Every tensor of a decoder file and its shape, as its metadata implies."""
+    keys, sizes = list(metadata["proprio_keys"]), [int(s) for s in metadata["proprio_sizes"]]
+    if len(keys) != len(sizes):
+        raise ValueError(f"{len(keys)} proprio_keys but {len(sizes)} proprio_sizes")
+    proprio = sum(sizes)
+    shapes = mlp_shapes(proprio + int(metadata["latent_size"]), metadata["hidden"],
+                        int(metadata["action_size"]))
+    shapes["proprio_mean"] = shapes["proprio_std"] = (proprio,)
+    return shapes
+
+
+def read_safetensors(path: str | Path, key: str, file_format: str,
+                     shapes_of: Callable[[Mapping[str, Any]], Mapping[str, tuple[int, ...]]],
+                     what: str = "file") -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """(metadata, tensors) of a safetensors file whose header key ``key`` holds JSON metadata.
+
+    No pickle is involved. Checks the metadata's ``format``, that the file holds exactly the
+    tensors ``shapes_of(metadata)`` names with those shapes, floating and finite; every error
+    names the file (and the tensor; ``what`` names the kind of file).
+    """
+    from safetensors import safe_open
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found")
+    try:
+        with safe_open(str(path), framework="numpy") as f:
+            header = f.metadata() or {}
+            names = set(f.keys())
+            tensors = {name: f.get_tensor(name) for name in names}
+    except Exception as error:  # safetensors raises its own error types for corrupt files
+        raise ValueError(f"{path}: not a readable safetensors file ({error})") from error
+    if key not in header:
+        raise ValueError(f"{path} has no {key!r} metadata; not {what}")
+    try:
+        metadata = json.loads(header[key])
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}: {key!r} metadata is not JSON ({error})") from error
+    if not isinstance(metadata, dict) or metadata.get("format") != file_format:
+        found = metadata.get("format") if isinstance(metadata, dict) else metadata
+        raise ValueError(f"{path}: format {found!r}, expected {file_format!r}")
+    try:
+        shapes = dict(shapes_of(metadata))
+    except (KeyError, TypeError, ValueError) as error:
+        raise ValueError(f"{path}: invalid metadata ({type(error).__name__}: {error})") from error
+    for name in sorted(set(shapes) - names):
+        raise ValueError(f"{path}: tensor {name!r} is missing")
+    for name in sorted(names - set(shapes)):
+        raise ValueError(f"{path}: unexpected tensor {name!r}")
+    for name, shape in shapes.items():
+        value = tensors[name]
+        if value.shape != tuple(shape):
+            raise ValueError(f"{path}: tensor {name!r} has shape {value.shape}, the metadata "
+                             f"implies {tuple(shape)}")
+        if not np.issubdtype(value.dtype, np.floating):
+            raise ValueError(f"{path}: tensor {name!r} has dtype {value.dtype}, expected float")
+        if not np.isfinite(value).all():
+            raise ValueError(f"{path}: tensor {name!r} has non-finite values")
+    return metadata, tensors
 
 
 class NPMPDecoder:
@@ -42,25 +115,20 @@ class NPMPDecoder:
 
     @classmethod
     def load(cls, path: str | Path) -> NPMPDecoder:
-        """Reads ``decoder.safetensors`` (metadata from its header)."""
-        from safetensors import safe_open
+        """Reads and validates ``decoder.safetensors`` (metadata from its header).
 
+        Every tensor is checked against the metadata (layer shapes, finite values, positive
+        ``proprio_std``); errors name the file and the tensor.
+        """
         path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"NPMP decoder {path} not found")
-        with safe_open(str(path), framework="numpy") as f:
-            header = f.metadata() or {}
-            if "npmp" not in header:
-                raise ValueError(f"{path} has no 'npmp' metadata; not an NPMP decoder file")
-            metadata = json.loads(header["npmp"])
-            if metadata.get("format") != DECODER_FORMAT:
-                raise ValueError(f"{path}: decoder format {metadata.get('format')!r}, "
-                                 f"expected {DECODER_FORMAT!r}")
-            n = len(metadata["hidden"]) + 1
-            layers = [(f.get_tensor(f"layers.{i}.weight"), f.get_tensor(f"layers.{i}.bias"))
-                      for i in range(n)]
-            mean, std = f.get_tensor("proprio_mean"), f.get_tensor("proprio_std")
-        return cls(layers, mean, std, metadata)
+        metadata, tensors = read_safetensors(path, "npmp", DECODER_FORMAT, decoder_shapes,
+                                            "an NPMP decoder file")
+        if not (tensors["proprio_std"] > 0).all():
+            raise ValueError(f"{path}: tensor 'proprio_std' must be positive everywhere "
+                             f"(min {tensors['proprio_std'].min()})")
+        n = len(metadata["hidden"]) + 1
+        layers = [(tensors[f"layers.{i}.weight"], tensors[f"layers.{i}.bias"]) for i in range(n)]
+        return cls(layers, tensors["proprio_mean"], tensors["proprio_std"], metadata)
 
     def flatten(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
         """Proprioception of one observation dict in the decoder's key order (P,)."""

@@ -33,7 +33,9 @@ def dm_control_test_file() -> Path:
 def load_hdf5_clips(path: str | Path, joint_names: tuple[str, ...], dt: float | None = None,
                     keys: list[str] | None = None) -> list[Clip]:
     """Trajectories of walker 0 in a dm_control HDF5 file as clips (resampled to ``dt``)."""
-    import h5py
+    from baselines.common.extras import require
+
+    h5py = require("h5py", "to read dm_control HDF5 mocap files")
 
     order = [CMU_MOCAP_JOINTS.index(n) for n in joint_names]
     clips = []

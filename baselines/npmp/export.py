@@ -35,7 +35,11 @@ def decoder_metadata(model: NPMP, proprio_keys: list[str], proprio_sizes: list[i
 
 
 def save_decoder(model: NPMP, path: str | Path, metadata: dict) -> None:
-    """Writes ``path`` (.safetensors) and ``path`` with suffix .json, atomically."""
+    """Writes ``path`` (.safetensors) and ``path`` with suffix .json, atomically.
+
+    Refuses non-finite tensors; ``wrappers.NPMPDecoder.load`` validates the file on reading.
+    """
+    import torch
     from safetensors.torch import save_file
 
     path = Path(path)
@@ -46,6 +50,11 @@ def save_decoder(model: NPMP, path: str | Path, metadata: dict) -> None:
         tensors[f"layers.{i}.bias"] = layer.bias.detach().cpu().contiguous()
     tensors["proprio_mean"] = model.proprio_mean.detach().cpu().contiguous()
     tensors["proprio_std"] = model.proprio_std.detach().cpu().contiguous()
+    for name, value in tensors.items():
+        if not torch.isfinite(value).all():
+            raise ValueError(f"decoder for {path}: tensor {name!r} has non-finite values")
+    if not (tensors["proprio_std"] > 0).all():
+        raise ValueError(f"decoder for {path}: tensor 'proprio_std' must be positive")
     text = json.dumps(metadata, indent=2)
     with atomic_path(path) as tmp:
         save_file(tensors, str(tmp), metadata={"npmp": text})

@@ -1,9 +1,12 @@
 """Command line of Stage 1: ``python -m baselines.stage1 <command> --workdir DIR [--tiny]``.
 
-Files in ``DIR``: ``clips.npz`` (convert), ``experts/<snippet>.zip|.json``
-(track), ``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors``
-and ``.json`` (distill), ``evaluation.json`` (evaluate). Every command resumes
-or overwrites its own outputs only.
+Files in ``DIR``: ``clips.npz`` (convert), ``experts/<snippet>.safetensors|.json``
+(track; the shareable experts) beside ``experts/<snippet>.zip`` (SB3 resume checkpoints:
+private to this folder, they unpickle on load, so never resume from a folder you did not
+write), ``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors`` and
+``.json`` (distill), ``evaluation.json`` (evaluate). Every command resumes or overwrites its
+own outputs only. Mocap: ``--mocap DIR``, else ``$HUMANOID_FOOTBALL_MOCAP``, else the user
+data folder that ``python -m baselines.mocap download`` fills.
 """
 
 from __future__ import annotations
@@ -13,9 +16,10 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from baselines.common.extras import require
 from baselines.common.files import atomic_path
+from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir, require_mocap_dir
 from baselines.stage1.config import PRESETS, Stage1Config
-from baselines.stage1.io import default_mocap_dir
 
 
 def _config(args) -> Stage1Config:
@@ -28,6 +32,8 @@ def _config(args) -> Stage1Config:
         cfg.npmp = replace(cfg.npmp, steps=args.distill_steps)
     if args.rollouts is not None:
         cfg.rollout = replace(cfg.rollout, rollouts_per_expert=args.rollouts)
+    if args.walker_version is not None:
+        cfg.walker_version = args.walker_version
     cfg.seed = args.seed
     return cfg
 
@@ -53,9 +59,10 @@ def cmd_convert(args, cfg: Stage1Config, workdir: Path) -> None:
     if args.hdf5:
         clips += load_hdf5_clips(args.hdf5, kin.joint_names, dt=cfg.control_timestep)
     else:
-        folder = args.mocap or default_mocap_dir()
-        if folder is None:
-            raise SystemExit("no mocap folder: pass --mocap or set HUMANOID_FOOTBALL_MOCAP")
+        try:
+            folder = require_mocap_dir(args.mocap)
+        except FileNotFoundError as error:
+            raise SystemExit(str(error)) from None
         for asf, amc in find_amc_files(folder, list(cfg.data.clips) or None):
             clips.append(load_amc_clip(asf, amc, kin))
     snippets = [s for c in clips
@@ -132,21 +139,40 @@ COMMANDS = {"convert": cmd_convert, "track": cmd_track, "rollout": cmd_rollout,
             "distill": cmd_distill, "evaluate": cmd_evaluate}
 
 
+#: Optional modules each command needs, and the extra that provides them.
+NEEDS = {"convert": (), "track": ("torch", "stable_baselines3"), "rollout": ("h5py",),
+         "distill": ("torch", "h5py", "safetensors"), "evaluate": ("torch", "safetensors")}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m baselines.stage1", description=__doc__)
-    parser.add_argument("command", choices=[*COMMANDS, "all"])
-    parser.add_argument("--workdir", type=Path, default=Path("runs/stage1"))
-    parser.add_argument("--tiny", action="store_true", help="minutes-on-2-CPUs configuration")
+    parser = argparse.ArgumentParser(prog="python -m baselines.stage1", description=__doc__,
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("command", choices=[*COMMANDS, "all"],
+                        help="step to run (all: every step in order)")
+    parser.add_argument("--workdir", type=Path, default=Path("runs/stage1"),
+                        help="folder of this run's files (see above)")
+    parser.add_argument("--tiny", action="store_true",
+                        help="minutes-on-2-CPUs configuration (--preset tiny)")
     parser.add_argument("--preset", choices=sorted(PRESETS), default="paper",
-                        help="configuration preset (--tiny is --preset tiny)")
-    parser.add_argument("--mocap", type=Path, help="folder of ASF/AMC files "
-                        "(default $HUMANOID_FOOTBALL_MOCAP or ../shared/mocap/cmu)")
-    parser.add_argument("--hdf5", type=Path, help="dm_control HDF5 mocap file instead of AMC")
-    parser.add_argument("--clips", nargs="*", help="AMC clip names (e.g. 02_01 10_01)")
-    parser.add_argument("--expert-steps", type=int, help="PPO timesteps per expert")
-    parser.add_argument("--rollouts", type=int, help="rollouts per expert")
-    parser.add_argument("--distill-steps", type=int, help="NPMP gradient steps")
-    parser.add_argument("--seed", type=int, default=0)
+                        help="configuration preset")
+    parser.add_argument("--walker-version", choices=("2019", "2020"), default=None,
+                        help="CMU humanoid (None: the preset's, 2019 = the paper's body; "
+                             "2020 = the 1.2x-rescaled MoCapAct/CoMic body)")
+    parser.add_argument("--mocap", type=Path, default=None,
+                        help=f"folder of ASF/AMC files (None: ${MOCAP_ENV}, else "
+                             f"{default_mocap_dir()}; fill it with `python -m "
+                             "baselines.mocap download`)")
+    parser.add_argument("--hdf5", type=Path, default=None,
+                        help="dm_control HDF5 mocap file (e.g. cmu_2020) instead of AMC files")
+    parser.add_argument("--clips", nargs="*", default=None,
+                        help="AMC clip names, e.g. 02_01 10_01 (None: the preset's)")
+    parser.add_argument("--expert-steps", type=int, default=None,
+                        help="PPO timesteps per expert (None: the preset's)")
+    parser.add_argument("--rollouts", type=int, default=None,
+                        help="rollouts per expert (None: the preset's)")
+    parser.add_argument("--distill-steps", type=int, default=None,
+                        help="NPMP gradient steps (None: the preset's)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every step")
     return parser
 
 
@@ -156,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     workdir = args.workdir
     workdir.mkdir(parents=True, exist_ok=True)
     names = list(COMMANDS) if args.command == "all" else [args.command]
+    for module in dict.fromkeys(m for name in names for m in NEEDS[name]):
+        require(module, f"by `python -m baselines.stage1 {args.command}`")
     for name in names:
         COMMANDS[name](args, cfg, workdir)
     return 0

@@ -59,7 +59,9 @@ class Stage1Config:
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     npmp: NPMPConfig = field(default_factory=NPMPConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
-    walker_version: str = "2020"
+    #: The paper's body (dm_control soccer's 2019 CMU humanoid); "2020" (1.2x, MoCapAct /
+    #: CoMic) stays an option.
+    walker_version: str = "2019"
     control_timestep: float = 0.03
     seed: int = 0
 

@@ -22,8 +22,17 @@ from baselines.stage1.experts import load_expert, make_env, tracked_fraction
 from baselines.stage1.tracking_env import REFERENCE_KEY
 from wrappers.npmp import NPMPDecoder
 
-#: Root height (m) below which the V2020 humanoid (standing root height 1.14 m) counts as down.
-UPRIGHT_HEIGHT = 0.65
+#: Root height (m) below which the V2019 humanoid (standing root height 0.94 m) counts as down.
+UPRIGHT_HEIGHT = 0.54
+#: A snippet whose first root height exceeds this (m, V2019) starts standing.
+STANDING_HEIGHT = 0.75
+#: Body scale of each walker version: dm_control's V2020 is the V2019 model rescaled 1.2x.
+WALKER_SCALE = {"2019": 1.0, "2020": 1.2}
+
+
+def upright_height(walker_version: str) -> float:
+    """``UPRIGHT_HEIGHT`` scaled to the walker version's body."""
+    return UPRIGHT_HEIGHT * WALKER_SCALE[str(walker_version)]
 
 
 def npmp_tracking_policy(model, proprio_keys):
@@ -79,11 +88,12 @@ def free_run(env, policy, max_steps: int, start_clip: int = 0) -> tuple[int, flo
         policy.reset()
     scene = env.scene
     start = scene.data.xpos[env.kin.root_body, :2].copy()
+    down = upright_height(env.walker_version)
     steps = 0
     for _ in range(max_steps):
         if not env.apply(policy(env.proprioception())):
             break
-        if scene.data.xpos[env.kin.root_body, 2] < UPRIGHT_HEIGHT:
+        if scene.data.xpos[env.kin.root_body, 2] < down:
             break
         steps += 1
     distance = float(np.linalg.norm(scene.data.xpos[env.kin.root_body, :2] - start))
@@ -104,18 +114,23 @@ def random_latent_policy(decoder: NPMPDecoder, rng: np.random.Generator):
 
 
 def compare_random(snippets: list[Clip], cfg: Stage1Config, decoder_path: str | Path) -> dict:
-    """Random AR(1) latents through the decoder vs random joint actions (mean over episodes)."""
+    """Random AR(1) latents through the decoder vs random joint actions (mean over episodes).
+
+    Each uses its own RNG seeded from ``(cfg.seed, 1)`` / ``(cfg.seed, 2)``.
+    """
     from baselines.stage1.tracking_env import TrackingEnv
 
-    standing = [s for s in snippets if s.qpos[0, 2] > 0.9] or snippets
+    tall = STANDING_HEIGHT * WALKER_SCALE[str(cfg.walker_version)]
+    standing = [s for s in snippets if s.qpos[0, 2] > tall] or snippets
     env = TrackingEnv(standing, ref_steps=cfg.track.ref_steps,
                       walker_version=cfg.walker_version, control_timestep=cfg.control_timestep,
                       min_steps=1)
     decoder = NPMPDecoder.load(decoder_path)
-    rng = np.random.default_rng(cfg.seed)
+    # Independent streams: the random-joint baseline must not depend on the decoder.
+    latent_rng, joint_rng = (np.random.default_rng([cfg.seed, k]) for k in (1, 2))
     out = {}
-    for name, policy in (("random_latents", random_latent_policy(decoder, rng)),
-                         ("random_joints", lambda obs: rng.uniform(-1, 1, 56))):
+    for name, policy in (("random_latents", random_latent_policy(decoder, latent_rng)),
+                         ("random_joints", lambda obs: joint_rng.uniform(-1, 1, 56))):
         runs = [free_run(env, policy, cfg.eval.max_steps, k % len(standing))
                 for k in range(cfg.eval.random_episodes)]
         steps, dist = np.mean(runs, axis=0)

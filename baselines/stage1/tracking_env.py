@@ -1,8 +1,8 @@
 """Mocap tracking environment (paper, Section 3.2; dm_control ``reference_pose/tracking.py``).
 
-The CMU humanoid (V2020 by default) follows a reference snippet from a random
-start step, initialised in the reference pose (qpos, qvel, actuator state) at
-that step. It observes its proprioception (the keys of
+The CMU humanoid (V2019, the paper's body, by default; V2020 optional) follows
+a reference snippet from a random start step, initialised in the reference pose
+(qpos, qvel, actuator state) at that step. It observes its proprioception (the keys of
 ``football_env.observations.proprioception_keys``, so a controller trained here
 drives the football env and drills) and ``reference``: the next ``k`` reference
 frames relative to itself. The reward is CoMic (``baselines.stage1.rewards``);
@@ -65,7 +65,7 @@ class TrackingEnv(gym.Env):
       termination_threshold: termination error threshold (dm_control default 0.3).
       min_steps: a random start leaves at least this many steps to track.
       random_start: start at a random step (True) or always at step 0.
-      walker_version: "2020" (default) or "2019" gains.
+      walker_version: "2019" (default, the paper's body) or "2020" (1.2x rescaled).
       physics_timestep, control_timestep: seconds; clips must use ``control_timestep``.
       normalise_reward: divide the CoMic reward by its maximum 1.45.
 
@@ -78,7 +78,7 @@ class TrackingEnv(gym.Env):
 
     def __init__(self, clips: Sequence[Clip], ref_steps: Sequence[int] = (1, 2, 3, 4, 5),
                  termination_threshold: float = 0.3, min_steps: int = 10,
-                 random_start: bool = True, walker_version: str = "2020",
+                 random_start: bool = True, walker_version: str = "2019",
                  physics_timestep: float = constants.PHYSICS_TIMESTEP,
                  control_timestep: float = constants.CONTROL_TIMESTEP,
                  normalise_reward: bool = False):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from baselines.mocap import HumanoidKinematics
-from baselines.stage1.io import default_mocap_dir
+from baselines.mocap.paths import default_mocap_dir
 from football_env.scene import Scene
 
 
@@ -19,4 +19,5 @@ def mocap_dir():
 
 @pytest.fixture(scope="session")
 def kin():
-    return HumanoidKinematics(Scene(1, 0))
+    """Kinematics of Stage 1's default body, the paper's 2019 CMU humanoid."""
+    return HumanoidKinematics(Scene(1, 0, walker_version="2019"))

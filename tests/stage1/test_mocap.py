@@ -7,6 +7,7 @@ import pytest
 
 from baselines.mocap import (
     LENGTH_TO_METRES,
+    HumanoidKinematics,
     cut_snippets,
     dm_control_test_file,
     load_amc_clip,
@@ -17,6 +18,7 @@ from baselines.mocap import (
     save_clips,
 )
 from baselines.mocap.cmu import model_leg_length, subject_leg_length
+from football_env.scene import Scene
 
 
 def test_asf_bones_and_dofs(mocap_dir):
@@ -40,12 +42,18 @@ def test_amc_frame_counts(mocap_dir, name, frames):
                                             -3.00914]) if name == "02_01" else True
 
 
-def test_conversion_units_ground_and_limits(mocap_dir, kin):
+@pytest.mark.parametrize("version, head, leg_ratio", [("2019", (1.25, 1.75), (0.85, 1.12)),
+                                                     ("2020", (1.5, 2.1), (1.05, 1.35))])
+def test_conversion_units_ground_and_limits(mocap_dir, version, head, leg_ratio):
+    """Both bodies: the paper's 2019 humanoid (default) and the 1.2x-rescaled 2020 one."""
+    kin = HumanoidKinematics(Scene(1, 0, walker_version=version))
     clip = load_amc_clip(mocap_dir / "02.asf", mocap_dir / "02_01.amc", kin)
     # 343 frames at 120 Hz = 2.85 s -> 96 frames at 30 ms.
     assert clip.num_steps == 96 and clip.dt == pytest.approx(0.03)
     assert clip.qpos.shape == (96, 63) and clip.qvel.shape == (96, 62)
-    assert clip.joint_names == kin.joint_names
+    # Every model joint has its AMC channel (same CMU joint names in both versions).
+    skeleton_joints = set(parse_asf(mocap_dir / "02.asf").joint_names())
+    assert clip.joint_names == kin.joint_names and set(kin.joint_names) <= skeleton_joints
     lo, hi = kin.joint_range.T
     assert np.all(clip.qpos[:, 7:] >= lo - 1e-9) and np.all(clip.qpos[:, 7:] <= hi + 1e-9)
     # Feet near the ground, head up, body upright, walking speed (m/s) in a human range.
@@ -53,14 +61,20 @@ def test_conversion_units_ground_and_limits(mocap_dir, kin):
     assert np.percentile(feet, 10) == pytest.approx(0.0, abs=0.03)
     assert max(feet) < 0.4
     names = kin.body_names
-    head = [kin.forward(q).xpos[kin.tracking_bodies[names.index("head")], 2] for q in clip.qpos]
-    assert 1.5 < np.mean(head) < 2.1  # V2020 is the 1.2x-rescaled model
+    heads = [kin.forward(q).xpos[kin.tracking_bodies[names.index("head")], 2] for q in clip.qpos]
+    assert head[0] < np.mean(heads) < head[1]
     speed = np.linalg.norm(clip.qpos[-1, :2] - clip.qpos[0, :2]) / clip.duration
     assert 0.8 < speed < 2.0
-    # Root translation scaled by the leg-length ratio (about 1.2 for the V2020 body).
+    # Root translation scaled by the leg-length ratio (V2020 legs are 1.2x V2019's).
     ratio = model_leg_length(kin) / subject_leg_length(parse_asf(mocap_dir / "02.asf"))
-    assert 1.05 < ratio < 1.35
+    assert leg_ratio[0] < ratio < leg_ratio[1]
     assert LENGTH_TO_METRES == pytest.approx(0.0254 / 0.45, rel=1e-4)
+
+
+def test_2020_body_is_the_2019_body_rescaled():
+    small, large = (model_leg_length(HumanoidKinematics(Scene(1, 0, walker_version=v)))
+                    for v in ("2019", "2020"))
+    assert large / small == pytest.approx(1.2, rel=0.02)
 
 
 def test_velocities_match_positions(mocap_dir, kin):

@@ -16,13 +16,14 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     assert main(["all", *args]) == 0
     out = capsys.readouterr().out
     assert "mean fraction of snippet tracked" in out and "upright time ratio" in out
-    for name in ("clips.npz", "experts/02_01.zip", "experts/02_03.json", "rollouts.h5",
+    for name in ("clips.npz", "experts/02_01.zip", "experts/02_01.safetensors",
+                 "experts/02_03.json", "rollouts.h5",
                  "npmp/npmp.pt", "npmp/decoder.safetensors", "npmp/decoder.json",
                  "evaluation.json"):
         assert (work / name).exists(), name
 
     attrs, rollouts = read_rollouts(work / "rollouts.h5")
-    assert len(rollouts) == 2 * 3 and attrs["walker_version"] == "2020"
+    assert len(rollouts) == 2 * 3 and attrs["walker_version"] == "2019"
     assert sum(attrs["proprio_sizes"]) == rollouts[0].proprio.shape[1]
     for r in rollouts:
         assert len(r.action) == len(r.proprio) == len(r.reference) >= 1

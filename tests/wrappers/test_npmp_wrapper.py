@@ -129,3 +129,43 @@ def test_wrappers_import_without_torch():
 
     code = "import sys, wrappers; assert 'torch' not in sys.modules, 'torch imported'"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def _rewrite(path, out, change):
+    """Copies decoder ``path`` to ``out`` with ``change(tensors)`` applied (metadata kept)."""
+    from safetensors import safe_open
+    from safetensors.numpy import save_file
+
+    with safe_open(str(path), framework="numpy") as f:
+        header = f.metadata()
+        tensors = {k: f.get_tensor(k) for k in f.keys()}
+    change(tensors)
+    save_file(tensors, str(out), metadata=header)
+    return out
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda t: t.update({"layers.1.weight": t["layers.1.weight"][:, :-1].copy()}),
+     r"tensor 'layers.1.weight' has shape \(32, 31\), the metadata implies \(32, 32\)"),
+    (lambda t: t["layers.3.bias"].__setitem__(0, np.nan), "tensor 'layers.3.bias' has non-finite"),
+    (lambda t: t["proprio_std"].__setitem__(2, 0.0), "'proprio_std' must be positive"),
+    (lambda t: t.pop("layers.2.bias"), "tensor 'layers.2.bias' is missing"),
+    (lambda t: t.update(extra=np.zeros(2, np.float32)), "unexpected tensor 'extra'"),
+])
+def test_decoder_load_validates_every_tensor(tmp_path, change, message):
+    path, _ = make_decoder(tmp_path)
+    bad = _rewrite(path, tmp_path / "bad.safetensors", change)
+    with pytest.raises(ValueError, match=message) as error:
+        NPMPDecoder.load(bad)
+    assert str(bad) in str(error.value)
+
+
+def test_corrupt_decoder_file_error_names_the_file(tmp_path):
+    path, _ = make_decoder(tmp_path)
+    bad = tmp_path / "truncated.safetensors"
+    bad.write_bytes(path.read_bytes()[:-100])
+    with pytest.raises(ValueError, match="not a readable safetensors file") as error:
+        NPMPDecoder.load(bad)
+    assert str(bad) in str(error.value)
+    with pytest.raises(FileNotFoundError, match="missing.safetensors"):
+        NPMPDecoder.load(tmp_path / "missing.safetensors")

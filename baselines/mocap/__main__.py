@@ -1,0 +1,5 @@
+import sys
+
+from baselines.mocap.cli import main
+
+sys.exit(main())
