@@ -66,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--walker-version", choices=("2019", "2020"), default="2019",
                    help="humanoid the clips are converted onto (2019: the paper's body)")
     p.add_argument("--no-convert", dest="convert", action="store_false",
-                   help="only download and verify (parse) the files")
+                   help="only download and verify (parse) the files (converting: %(default)s)")
     p.set_defaults(fn=_download)
     p = sub.add_parser("lists", help="print the named clip lists",
                        formatter_class=formatter, prog="python -m baselines.mocap lists")

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from baselines.common.files import atomic_path
+from baselines.common.files import atomic_path, remove_stale_temporaries
 from baselines.npmp.config import NPMPConfig
 from baselines.npmp.data import Rollout
 from baselines.npmp.export import decoder_metadata, save_decoder
@@ -66,8 +66,11 @@ def build_model(attrs: dict, action_dim: int, cfg: NPMPConfig) -> NPMP:
 
 def load_npmp(path: str | Path) -> tuple[NPMP, dict]:
     """The trained NPMP of a checkpoint (``weights_only`` load) and its stored metadata."""
-    state = torch.load(path, map_location="cpu", weights_only=True)
-    meta = json.loads(state["meta"])
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        meta = json.loads(state["meta"])
+    except Exception as error:
+        raise ValueError(f"{path}: not a readable NPMP checkpoint ({error})") from error
     cfg = NPMPConfig(**{k: tuple(v) if isinstance(v, list) else v
                         for k, v in meta["config"].items()})
     model = build_model(meta["attrs"], meta["action_dim"], cfg)
@@ -82,6 +85,7 @@ def distill(rollouts: list[Rollout], attrs: dict, cfg: NPMPConfig, out_dir: str 
 
     torch.manual_seed(seed)
     out_dir = Path(out_dir)
+    remove_stale_temporaries(out_dir)
     ckpt = out_dir / "npmp.pt"
     action_dim = rollouts[0].action.shape[1]
     json_attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()}

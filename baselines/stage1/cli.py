@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from baselines.common.extras import require
-from baselines.common.files import atomic_path
+from baselines.common.files import atomic_path, remove_stale_temporaries
 from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir, require_mocap_dir
 from baselines.stage1.config import PRESETS, Stage1Config
 
@@ -181,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     cfg = _config(args)
     workdir = args.workdir
     workdir.mkdir(parents=True, exist_ok=True)
+    for stale in remove_stale_temporaries(workdir):
+        print(f"removed {stale} (left by an interrupted write)")
     names = list(COMMANDS) if args.command == "all" else [args.command]
     for module in dict.fromkeys(m for name in names for m in NEEDS[name]):
         require(module, f"by `python -m baselines.stage1 {args.command}`")
