@@ -22,9 +22,10 @@ run code. What a resume restores and what it cannot:
 So that this loses nothing, a due checkpoint is written at the first step where *every* env has
 just ended its episode (always the case soon with ``num_envs=1``); such a checkpoint is marked
 ``exact`` and a run resumed from it equals the uninterrupted run (same parameters). If no common
-episode end comes within a further ``checkpoint_every`` steps (several envs, long episodes), or
-at the end of ``train()``, the checkpoint is written mid-episode, marked inexact, and resuming
-from it warns: the interrupted episodes are cut short (their partial sequences and final
+episode end comes within a further ``checkpoint_every`` steps (several envs, long episodes), the
+checkpoint is written mid-episode, marked inexact, and resuming from it warns; so does the
+final checkpoint of ``train()`` unless its last step ended every episode. Resumed from such a
+checkpoint, the interrupted episodes are cut short (their partial sequences and final
 transitions are lost) and later episodes see different seeds than in an uninterrupted run.
 
 A checkpoint made with a different configuration (seed, batch size, networks, ...) is refused:
@@ -189,6 +190,7 @@ class Trainer:
         bar = tqdm(total=total_env_steps, initial=c.env_steps, disable=not progress,
                    desc="mpo", unit="step", dynamic_ncols=True)
         due_since: int | None = None  # env steps when a checkpoint fell due, if pending
+        at_episode_ends: bool | None = None  # did the last step end every env's episode?
         while c.env_steps < total_env_steps:
             out = self.actor.act(_stack(obs), state)
             done = np.zeros(n, bool)
@@ -228,11 +230,12 @@ class Trainer:
                     done.all() or c.env_steps - due_since >= cfg.checkpoint_every):
                 self.save_checkpoint(self.checkpoint_path, exact=bool(done.all()))
                 due_since = None
+            at_episode_ends = bool(done.all())
             if callback is not None:
                 callback(self)
         bar.close()
-        if self.checkpoint_path is not None:
-            self.save_checkpoint(self.checkpoint_path, exact=False)
+        if self.checkpoint_path is not None and at_episode_ends is not None:
+            self.save_checkpoint(self.checkpoint_path, exact=at_episode_ends)
         return self.history
 
     # ----------------------------------------------------------------------------- learning

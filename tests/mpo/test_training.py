@@ -124,8 +124,10 @@ def test_resume_refuses_another_config(tmp_path: Path) -> None:
                                          r"seed: 0 -> 3\)"):
         Trainer(lambda: PointMassEnv(), _tiny_config(seed=3, batch_size=8),
                 checkpoint_dir=tmp_path)
-    # Evaluation and checkpoint cadence may change.
-    with pytest.warns(RuntimeWarning, match="mid-episode"):
+    # Evaluation and checkpoint cadence may change; 60 steps ended two whole episodes, so the
+    # final checkpoint is exact and resumes without a warning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         resumed = Trainer(lambda: PointMassEnv(),
                           _tiny_config(eval_every=50, checkpoint_every=30), checkpoint_dir=tmp_path)
     assert resumed.counters.env_steps == 60
