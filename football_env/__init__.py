@@ -61,5 +61,6 @@ if "HumanoidFootball-v0" not in gym.registry:
     gym.register(
         id="HumanoidFootball-v0",
         entry_point="football_env.single_agent:FootballSingleAgentEnv",
+        vector_entry_point="football_env.vector:FootballVectorEnv",
         disable_env_checker=False,
     )

@@ -77,6 +77,8 @@ class FootballGame:
       spawner: kick-off placement (default ``uniform_spawn``).
       arena_frame: frame of the 2-d arena observations ("heading" or "dm_control",
         see ``ObservationBuilder``).
+      scene: a compiled scene to play on instead of compiling one (``Scene.replica`` of
+        a game built with the same ``team_size``, walker and timesteps; ``replica``).
     """
 
     def __init__(
@@ -91,14 +93,28 @@ class FootballGame:
         pitch_half_size: tuple[float, float] | None = None,
         spawner: Spawner = uniform_spawn,
         arena_frame: str = "heading",
+        scene: Scene | None = None,
     ):
         if not isinstance(team_size, (int, np.integer)) or not 1 <= team_size <= 11:
             raise ValueError(f"team_size must be an integer in [1, 11], got {team_size!r}")
         if not time_limit > 0:
             raise ValueError(f"time_limit must be positive seconds, got {time_limit!r}")
         self.team_size = int(team_size)
-        self.scene = Scene(team_size, team_size, walker, walker_version, physics_timestep,
-                           control_timestep)
+        self._config = dict(team_size=team_size, walker=walker, walker_version=walker_version,
+                            time_limit=time_limit, terminate_on_goal=terminate_on_goal,
+                            physics_timestep=physics_timestep,
+                            control_timestep=control_timestep,
+                            pitch_half_size=pitch_half_size, spawner=spawner,
+                            arena_frame=arena_frame)
+        if scene is None:
+            scene = Scene(team_size, team_size, walker, walker_version, physics_timestep,
+                          control_timestep)
+        elif (scene.num_home, scene.num_away, scene.walker_kind, scene.walker_version,
+              scene.physics_timestep, scene.control_timestep) != (
+                  team_size, team_size, walker, walker_version, physics_timestep,
+                  control_timestep):
+            raise ValueError("scene was compiled for another team size, walker or timestep")
+        self.scene = scene
         self.time_limit = float(time_limit)
         self.max_steps = int(round(time_limit / control_timestep))
         self.terminate_on_goal = terminate_on_goal
@@ -113,6 +129,11 @@ class FootballGame:
         self.last_goal = 0
         self.goals = np.zeros(2, dtype=np.int64)
         self.rng = np.random.default_rng()
+
+    def replica(self, share_model: bool = False) -> FootballGame:
+        """A new, independent match with this one's settings on ``scene.replica(share_model)``
+        (no recompilation); its trajectories equal those of a game compiled on its own."""
+        return FootballGame(**self._config, scene=self.scene.replica(share_model))
 
     # ------------------------------------------------------------------ reset
     def sample_pitch(self, rng: np.random.Generator) -> tuple[float, float]:
@@ -136,6 +157,7 @@ class FootballGame:
     def kick_off(self) -> None:
         """Places everything with the spawner and forgets who touched the ball last."""
         s = self.scene
+        s.activate()
         self.spawner(self, self.rng)
         mujoco.mj_forward(s.model, s.data)
         self.contacts.reset()

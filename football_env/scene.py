@@ -14,6 +14,8 @@ the index arrays computed here.
 from __future__ import annotations
 
 import colorsys
+import copy
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,6 +37,13 @@ _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 #: MuJoCo warnings that mean the simulation blew up.
 INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+
+
+class _ModelSlot:
+    """Which scene's pitch a (possibly shared) ``MjModel`` currently holds."""
+
+    def __init__(self, owner: Scene):
+        self.owner = owner
 
 
 @dataclass(frozen=True)
@@ -152,6 +161,36 @@ class Scene:
             )
         self._index(physics, arena, ball, walkers, wall_bodies, box_bodies)
         self.pitch = PitchGeometry(*constants.BUILD_HALF_SIZE)
+        self._slot = _ModelSlot(self)
+        self._record_pitch()
+
+    # ----------------------------------------------------------------- replicas
+    def replica(self, share_model: bool = False) -> Scene:
+        """Another scene of the same composition, without recompiling: its own ``MjData``
+        on a copy of this compiled model or, with ``share_model``, on this very model.
+
+        Scenes sharing a model must be simulated one at a time (e.g. by one thread):
+        each keeps its own pitch (the model rows ``set_pitch`` writes) and writes it
+        back into the model before it simulates (``activate``), so a replica steps
+        bit-identically to a scene compiled on its own (``football_env.vector``).
+        """
+        new = copy.copy(self)  # shares the read-only index arrays
+        if not share_model:
+            new.model = copy.copy(self.model)
+            new._slot = _ModelSlot(new)
+        new.data = mujoco.MjData(new.model)
+        new.set_pitch(self.pitch.half_length, self.pitch.half_width)
+        return new
+
+    def activate(self) -> None:
+        """Writes this scene's pitch into its model if another scene sharing the model
+        wrote its own since (a no-op for a scene with a model of its own)."""
+        if self._slot.owner is self:
+            return
+        m = self.model
+        for field, (rows, values) in self._pitch_patch.items():
+            getattr(m, field)[rows] = values
+        self._slot.owner = self
 
     # ------------------------------------------------------------------ indices
     def _index(self, physics, arena, ball, walkers, wall_bodies, box_bodies) -> None:
@@ -311,7 +350,27 @@ class Scene:
         m.geom_size[self.ground_geom, :2] = field_half
         self._resize_visuals(size)
         self.pitch = geometry
+        self._slot.owner = self
+        self._record_pitch()
         return geometry
+
+    def _record_pitch(self) -> None:
+        m = self.model
+        self._pitch_patch = {f: (rows, getattr(m, f)[rows].copy())
+                             for f, rows in self._pitch_rows.items()}
+
+    @functools.cached_property
+    def _pitch_rows(self) -> dict[str, np.ndarray]:
+        """The model rows ``set_pitch`` writes, by ``MjModel`` field."""
+        geoms = np.concatenate([self.box_geom, [self.ground_geom], self.perimeter_geom])
+        return {
+            "body_pos": np.concatenate([self.wall_body, self.box_body, self.goal_body]),
+            "geom_size": geoms, "geom_aabb": self.box_geom, "geom_rbound": self.box_geom,
+            "geom_pos": self.perimeter_geom, "site_pos": self.hoarding_site,
+            "site_size": self.hoarding_site, "site_rgba": self.hoarding_site,
+            "light_pos": self.light_ids, "light_dir": self.light_ids,
+            "cam_fovy": np.array([self.top_camera]),
+        }
 
     def _resize_visuals(self, size: tuple[float, float]) -> None:
         """Perimeter planes, hoarding boxes, lights and top camera (dm_control ``Pitch``)."""
@@ -418,6 +477,7 @@ class Scene:
         is a MuJoCo instability warning (MuJoCo then resets the state) or a
         non-finite state.
         """
+        self.activate()
         m, d = self.model, self.data
         warnings_before = sum(d.warning[w].number for w in INSTABILITY_WARNINGS)
         flags = m.opt.disableflags

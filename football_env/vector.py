@@ -1,0 +1,535 @@
+"""Many matches in one process, stepped in parallel by native threads.
+
+``MatchBatch`` holds N independent football matches that share one compilation: the
+scene is composed and compiled once, and every other match runs on a replica of it
+(``Scene.replica``: its own ``MjData``; one ``MjModel`` copy per worker thread, shared
+by that thread's matches, each match writing its own pitch back before it simulates).
+A control step of the batch runs each worker thread over its chunk of matches; a
+thread performs whole control steps (``FootballGame.step``: the substeps with their
+goal and touch checks, then the observations), so every match follows exactly the
+trajectory of a single env with the same seed. ``mj_step1`` / ``mj_step2`` release
+the GIL, so the physics of different matches runs on different cores while the
+Python of one match overlaps the physics of others. (``mujoco.rollout`` also steps
+many ``MjData`` in native threads, but as open-loop ``mj_step`` sequences: it could
+not check goals and touches after every substep, nor keep dm_control's
+``mj_step2`` / ``mj_step1`` order, so it would change the results;
+``benchmarks/env_speed.py`` measures both.)
+
+Two APIs sit on it, both with Gymnasium 1.x autoreset (``AutoresetMode``, default
+``NEXT_STEP``: the step after an episode ends resets that match, ignores its action
+and returns its first observation, reward 0 and its reset infos):
+
+* ``FootballVectorEnv``: a ``gymnasium.vector.VectorEnv`` of ``HumanoidFootball-v0``
+  (``gym.make_vec("HumanoidFootball-v0", num_envs=N)``), the other players acting
+  uniformly at random from generators seeded as the single env seeds them.
+* ``FootballSelfPlayVectorEnv``: every player acts; arrays are laid out
+  ``(num_envs, num_agents, ...)`` (``possible_agents`` order, home first), the
+  batch-then-agent layout of TorchRL's multi-agent tensordicts and of MARL actor
+  loops, so a policy network sees ``obs.reshape(num_envs * num_agents, ...)`` as
+  one batch and one team is ``[:, :team_size]``. Episodes end for all players of a
+  match at once, so ``terminated`` / ``truncated`` are ``(num_envs,)``.
+
+``reset(seed=s)`` seeds match i with ``s + i`` (as Gymnasium's vector envs do); match
+i then reproduces ``HumanoidFootball-v0`` / ``football_env.parallel_env()`` reset with
+seed ``s + i`` exactly (``tests/football_env/test_vector.py``). Infos follow the
+single env's table (``docs/observations.md``), batched: every key an array with the
+match (and, for per-agent keys in the self-play form, agent) as leading axes.
+
+An actor loop::
+
+    envs = FootballSelfPlayVectorEnv(num_envs=16, walker_version="2019")
+    obs, infos = envs.reset(seed=0)
+    for _ in range(steps):
+        flat = {k: v.reshape(-1, *v.shape[2:]) for k, v in obs.items()}
+        actions = policy(flat).reshape(envs.num_envs, envs.num_agents, -1)
+        obs, rewards, terminated, truncated, infos = envs.step(actions)
+        # a match whose episode ended restarts on the next step (NEXT_STEP):
+        # store (obs_t, a_t, r_t, done_t) transitions except those of that restart step
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from football_env import rewards as reward_channels
+from football_env.game import FootballGame
+from football_env.parallel_env import FootballParallelEnv, agent_names
+from football_env.scenarios import with_scenario
+
+
+def default_num_threads() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+class ChunkRunner:
+    """Runs ``fn(indices)`` over fixed contiguous chunks of ``range(n)`` in parallel:
+    chunk 0 on the calling thread, the others on a pool of native threads. Chunk c is
+    always the same set of indices (its items may share one ``MjModel``)."""
+
+    def __init__(self, n: int, num_threads: int | None = None):
+        threads = default_num_threads() if num_threads is None else int(num_threads)
+        if threads < 1:
+            raise ValueError(f"num_threads must be >= 1, got {num_threads!r}")
+        self.chunks = [c for c in np.array_split(np.arange(n), min(threads, n)) if c.size]
+        self._pool = (ThreadPoolExecutor(len(self.chunks) - 1, thread_name_prefix="match")
+                      if len(self.chunks) > 1 else None)
+
+    @property
+    def num_threads(self) -> int:
+        return len(self.chunks)
+
+    def run(self, fn: Callable[[np.ndarray], None]) -> None:
+        futures = [self._pool.submit(fn, c) for c in self.chunks[1:]] if self._pool else []
+        try:
+            fn(self.chunks[0])
+        finally:
+            for future in futures:
+                future.result()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+
+def replicate(template, n: int, chunks: Sequence[np.ndarray], replica: Callable) -> list:
+    """``n`` items for ``ChunkRunner`` chunks: ``template`` is item 0; the first item of
+    every other chunk is ``replica(template, False)`` (its own model copy) and the rest
+    of a chunk ``replica(first, True)`` (sharing the chunk's model)."""
+    items: list = [None] * n
+    for c, chunk in enumerate(chunks):
+        first = template if c == 0 else replica(template, False)
+        items[chunk[0]] = first
+        for j in chunk[1:]:
+            items[j] = replica(first, True)
+    return items
+
+
+def check_actions(actions, shape: tuple[int, ...]) -> np.ndarray:
+    """``actions`` as float64 of ``shape`` clipped to [-1, 1] (``validation.check_action``
+    for a whole batch), or ``ValueError`` naming the problem."""
+    try:
+        array = np.asarray(actions, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"actions must be numeric, got {type(actions).__name__}") from error
+    if array.shape != shape:
+        raise ValueError(f"actions must have shape {shape}, got {array.shape}")
+    if not np.isfinite(array).all():
+        bad = np.argwhere(~np.isfinite(array))[0]
+        raise ValueError(f"actions contain NaN or inf (first at index {tuple(bad)})")
+    return np.clip(array, -1.0, 1.0)
+
+
+def seed_list(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
+    """Gymnasium's vector seeding: ``None`` for all, ``s`` as ``s, s + 1, ...``, or one per env."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(n)]
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {len(seeds)}")
+    return seeds
+
+
+def reset_mask(options: dict | None, n: int) -> tuple[np.ndarray, dict | None]:
+    """The ``options["reset_mask"]`` of Gymnasium 1.x vector resets (all by default)."""
+    if not options or "reset_mask" not in options:
+        return np.ones(n, dtype=bool), options
+    options = dict(options)
+    mask = options.pop("reset_mask")
+    if not isinstance(mask, np.ndarray) or mask.shape != (n,) or mask.dtype != np.bool_:
+        raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+    if not mask.any():
+        raise ValueError("options['reset_mask'] must select at least one env")
+    return mask, options or None
+
+
+#: Info channels: the football reward channels plus the match result on the last step.
+INFO_CHANNELS = tuple(reward_channels.CHANNELS) + tuple(
+    c for c in ("match_result",) if c not in reward_channels.CHANNELS)
+
+
+class MatchBatch:
+    """N football matches of one configuration, stepped together by ``ChunkRunner``.
+
+    Args:
+      num_matches: N.
+      num_threads: worker threads (default: the cores this process may use).
+      **game_kwargs: ``FootballGame`` keywords.
+
+    After ``run`` the arrays below hold, per match, the latest step (or reset):
+    ``obs[key]`` (N, P, ...) float32; ``channels`` (N, C, P) float64 in ``INFO_CHANNELS``
+    order (match_result 0: the API layers fill it); ``goal`` (N,) +1 / -1 / 0;
+    ``scorer`` (N,); ``possessor`` (N,) last toucher (the scorer on a goal step), -1
+    none; ``touch``, ``fallen`` (N, P) bool; ``unstable``, ``terminated``,
+    ``truncated`` (N,) bool; ``score`` (N, 2) int64.
+    """
+
+    def __init__(self, num_matches: int, num_threads: int | None = None, **game_kwargs: Any):
+        if not isinstance(num_matches, (int, np.integer)) or num_matches < 1:
+            raise ValueError(f"num_matches must be a positive integer, got {num_matches!r}")
+        self.num_matches = n = int(num_matches)
+        self.runner = ChunkRunner(n, num_threads)
+        template = FootballGame(**game_kwargs)
+        self.games: list[FootballGame] = replicate(
+            template, n, self.runner.chunks, lambda g, share: g.replica(share))
+        scene = template.scene
+        self.team_size = template.team_size
+        self.num_players = p = scene.num_players
+        self.num_actuators = scene.num_actuators
+        sample = template.observations.build()
+        self.observation_keys: tuple[str, ...] = tuple(sample)
+        self.obs = {k: np.zeros((n, *v.shape), np.float32) for k, v in sample.items()}
+        self.channels = np.zeros((n, len(INFO_CHANNELS), p))
+        self._game_channels = [INFO_CHANNELS.index(c) for c in reward_channels.CHANNELS]
+        self.goal = np.zeros(n, np.int64)
+        self.scorer = np.full(n, -1, np.int64)
+        self.possessor = np.full(n, -1, np.int64)
+        self.touch = np.zeros((n, p), bool)
+        self.fallen = np.zeros((n, p), bool)
+        self.unstable = np.zeros(n, bool)
+        self.terminated = np.zeros(n, bool)
+        self.truncated = np.zeros(n, bool)
+        self.score = np.zeros((n, 2), np.int64)
+        self.rngs = [np.random.default_rng() for _ in range(n)]
+        self._actions = np.zeros((n, p, self.num_actuators))
+        self._reset = np.zeros(n, bool)
+        self._step = np.zeros(n, bool)
+
+    def seed(self, seeds: Sequence[int | None]) -> None:
+        """Match i's generator becomes ``default_rng(seeds[i])`` where not None
+        (``FootballParallelEnv.reset(seed=...)``)."""
+        for i, s in enumerate(seeds):
+            if s is not None:
+                self.rngs[i] = np.random.default_rng(s)
+
+    def run(self, reset: np.ndarray, step: np.ndarray, actions: np.ndarray | None) -> None:
+        """Resets the matches where ``reset``, steps those where ``step`` with their rows of
+        ``actions`` (N, P, A) (validated and clipped: ``check_actions``), in parallel."""
+        self._reset[:] = reset
+        self._step[:] = step & ~self._reset
+        if actions is not None:
+            self._actions[:] = actions
+        self.runner.run(self._work)
+
+    def _work(self, chunk: np.ndarray) -> None:
+        for j in chunk:
+            game = self.games[j]
+            if self._reset[j]:
+                game.reset(self.rngs[j])
+                self._record_reset(j)
+            elif self._step[j]:
+                self._record_step(j, game)
+            else:
+                continue
+            for key, value in game.observe().items():
+                self.obs[key][j] = value
+
+    def _record_reset(self, j: int) -> None:
+        self.channels[j] = 0.0
+        self.goal[j], self.scorer[j], self.possessor[j] = 0, -1, -1
+        self.touch[j] = self.fallen[j] = False
+        self.unstable[j] = self.terminated[j] = self.truncated[j] = False
+        self.score[j] = 0
+
+    def _record_step(self, j: int, game: FootballGame) -> None:
+        o = game.step(self._actions[j])
+        self.channels[j, self._game_channels] = [o.channels[c] for c in reward_channels.CHANNELS]
+        self.goal[j], self.scorer[j] = o.goal, o.scorer
+        self.possessor[j] = o.scorer if o.goal else game.last_touch
+        self.touch[j], self.fallen[j] = o.touch, o.fallen
+        self.unstable[j], self.terminated[j], self.truncated[j] = (
+            o.unstable, o.terminated, o.truncated)
+        self.score[j] = game.goals
+
+    # ------------------------------------------------------------ batched views
+    def team(self) -> np.ndarray:
+        """(P,) team code of each player: 0 home, 1 away."""
+        return self.games[0].scene.player_team
+
+    def game_reward(self) -> np.ndarray:
+        """(N, P) the env reward: scoring + conceding."""
+        idx = [INFO_CHANNELS.index("scoring"), INFO_CHANNELS.index("conceding")]
+        return self.channels[:, idx[0]] + self.channels[:, idx[1]]
+
+    def infos(self) -> dict[str, np.ndarray]:
+        """The single env's info keys for every match and player, batched: per-match
+        keys (N, ...), per-player keys (N, P); ``reward_channels`` {name: (N, P)}."""
+        team = self.team()
+        ended = self.terminated | self.truncated
+        own = self.score[:, team]  # (N, P)
+        result = np.where(ended[:, None], np.sign(own - self.score[:, 1 - team]), 0)
+        channels = self.channels.copy()
+        channels[:, INFO_CHANNELS.index("match_result")] = result
+        possession = np.where(self.possessor >= 0, team[np.maximum(self.possessor, 0)], -1)
+        return {
+            "score": self.score.copy(),
+            "physics_unstable": self.unstable.copy(),
+            "touched_ball": self.touch.copy(),
+            "fallen": self.fallen.copy(),
+            "touches": self.touch.copy(),
+            "possession": possession,
+            "goal_team": np.select([self.goal > 0, self.goal < 0], [0, 1], -1),
+            "goal_scorer": np.where(self.goal != 0, self.scorer, -1),
+            "match_result": result,
+            "reward_channels": {c: channels[:, k] for k, c in enumerate(INFO_CHANNELS)},
+        }
+
+    def close(self) -> None:
+        self.runner.close()
+
+
+#: Info keys with one value per player (the others are per match).
+PLAYER_INFO_KEYS = ("touched_ball", "fallen", "match_result")
+
+
+class _Autoreset:
+    """Gymnasium 1.x autoreset bookkeeping shared by the two football APIs."""
+
+    def _init_autoreset(self, n: int, mode: AutoresetMode | str) -> None:
+        self.autoreset_mode = AutoresetMode(mode)
+        self._needs_reset = np.zeros(n, bool)
+        self._started = False
+
+    def _begin_step(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(reset, step) masks of this step's matches."""
+        if not self._started:
+            raise RuntimeError("step() called before reset()")
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            return self._needs_reset.copy(), ~self._needs_reset
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._needs_reset.any():
+            raise RuntimeError(
+                f"envs {np.flatnonzero(self._needs_reset).tolist()} ended; with autoreset "
+                "disabled reset them with reset(options={'reset_mask': mask}) first")
+        return np.zeros(n, bool), np.ones(n, bool)
+
+
+class FootballSelfPlayVectorEnv(_Autoreset):
+    """N football matches, every player acting: arrays (num_envs, num_agents, ...).
+
+    Args:
+      num_envs: matches.
+      num_threads: worker threads (default: all cores this process may use).
+      autoreset_mode: Gymnasium ``AutoresetMode`` (default ``NEXT_STEP``; ``SAME_STEP``
+        puts the ended episodes' last observations and infos in ``infos["final_obs"]``
+        / ``infos["final_info"]`` with the ``_final_obs`` mask).
+      scenario, **env_kwargs: as ``football_env.parallel_env`` (no rendering).
+
+    ``step(actions)``: actions (num_envs, num_agents, 56) in [-1, 1]. Returns
+    observations {key: (num_envs, num_agents, ...)} float32 (or (num_envs, num_agents,
+    size) with ``flatten_observations``), rewards (num_envs, num_agents) float64 (the
+    game reward), terminated and truncated (num_envs,) bool, and infos: per-player keys
+    (``touched_ball``, ``fallen``, ``match_result``, ``reward_channels`` {name: (num_envs,
+    num_agents)}) and per-match keys (``score`` (num_envs, 2), ``touches`` (num_envs,
+    num_agents), ``physics_unstable``, ``possession``, ``goal_team``, ``goal_scorer``).
+    """
+
+    def __init__(self, num_envs: int, num_threads: int | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 scenario: str = "football", **env_kwargs: Any):
+        kwargs = with_scenario(scenario, env_kwargs)
+        if kwargs.pop("render_mode", None) is not None:
+            raise ValueError("the vector envs do not render; render a single env instead")
+        for key in ("render_width", "render_height"):
+            kwargs.pop(key, None)
+        self.flatten_observations = bool(kwargs.pop("flatten_observations", False))
+        self.batch = MatchBatch(num_envs, num_threads, **kwargs)
+        self.num_envs = self.batch.num_matches
+        self.num_agents = self.batch.num_players
+        self.possible_agents = agent_names(self.batch.team_size)
+        self.observation_keys = self.batch.observation_keys
+        self._init_autoreset(self.num_envs, autoreset_mode)
+        self.closed = False
+
+    # ------------------------------------------------------------------- API
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict | None = None) -> tuple[Any, dict[str, Any]]:
+        n = self.num_envs
+        mask, options = reset_mask(options, n)
+        if options:
+            raise ValueError(f"unsupported reset options {sorted(options)}")
+        seeds = seed_list(seed, n)
+        self.batch.seed([s if m else None for s, m in zip(seeds, mask)])
+        self.batch.run(mask, np.zeros(n, bool), None)
+        self._needs_reset[mask] = False
+        self._started = True
+        return self._observations(), self._infos()
+
+    def step(self, actions) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        b = self.batch
+        joint = check_actions(actions, (self.num_envs, self.num_agents, b.num_actuators))
+        resetting, stepping = self._begin_step(self.num_envs)
+        b.run(resetting, stepping, joint)
+        return self._finish_step(resetting)
+
+    def _finish_step(self, resetting: np.ndarray):
+        b = self.batch
+        rewards = b.game_reward()
+        terminated, truncated = b.terminated.copy(), b.truncated.copy()
+        observations, infos = self._observations(), self._infos()
+        ended = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
+            infos = self._same_step_reset(ended, observations, infos)
+            observations = self._observations()
+        self._needs_reset = ended
+        return observations, rewards, terminated, truncated, infos
+
+    def _same_step_reset(self, ended, observations, infos) -> dict[str, Any]:
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for j in np.flatnonzero(ended):
+            final_obs[j] = _take(observations, j)
+        final = {"final_obs": final_obs, "_final_obs": ended.copy(),
+                 "final_info": infos, "_final_info": ended.copy()}
+        self.batch.run(ended, np.zeros(self.num_envs, bool), None)
+        fresh = self._infos()
+        return {**_where(ended, fresh, infos), **final}
+
+    # -------------------------------------------------------------- batches
+    def _observations(self) -> Any:
+        obs = self.batch.obs
+        if self.flatten_observations:
+            n, p = self.num_envs, self.num_agents
+            return np.concatenate([obs[k].reshape(n, p, -1) for k in self.observation_keys],
+                                  axis=2)
+        return {k: v.copy() for k, v in obs.items()}
+
+    def _infos(self) -> dict[str, Any]:
+        return self.batch.infos()
+
+    def close(self) -> None:
+        if not self.closed:
+            self.batch.close()
+            self.closed = True
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown
+            pass
+
+
+def _take(tree: Any, j: int) -> Any:
+    """Row j of a batched dict / array."""
+    if isinstance(tree, dict):
+        return {k: _take(v, j) for k, v in tree.items()}
+    return tree[j]
+
+
+def _where(mask: np.ndarray, a: Any, b: Any) -> Any:
+    """Rows of ``a`` where ``mask``, else of ``b`` (matching trees of batched arrays)."""
+    if isinstance(a, dict):
+        return {k: _where(mask, a[k], b[k]) for k in a}
+    m = mask.reshape(mask.shape + (1,) * (np.ndim(a) - 1))
+    return np.where(m, a, b)
+
+
+def _with_masks(infos: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
+    """Gymnasium's vector info layout: every key beside a ``_key`` bool mask."""
+    out: dict[str, Any] = {}
+    for key, value in infos.items():
+        out[key] = _with_masks(value, mask) if isinstance(value, dict) else value
+        out[f"_{key}"] = mask.copy()
+    return out
+
+
+class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
+    """``HumanoidFootball-v0`` as a Gymnasium ``VectorEnv``: N matches, one controlled player
+    each (``agent``), the others acting uniformly at random (the single env's default).
+
+    Observation, action spaces and infos are those of the single env batched along a
+    first axis (infos in Gymnasium's vector layout, each key with its ``_key`` mask).
+    Keywords as ``FootballSelfPlayVectorEnv`` plus ``agent`` (default ``home_0``).
+    ``max_episode_steps`` (passed by ``gym.make_vec``) is not supported: use ``time_limit``.
+    """
+
+    def __init__(self, num_envs: int, agent: str = "home_0", num_threads: int | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 scenario: str = "football", max_episode_steps: int | None = None,
+                 **env_kwargs: Any):
+        if max_episode_steps is not None:
+            raise ValueError("max_episode_steps is not supported; use time_limit (seconds)")
+        super().__init__(num_envs, num_threads, autoreset_mode, scenario, **env_kwargs)
+        if agent not in self.possible_agents:
+            raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
+        self.agent = agent
+        self._index = self.possible_agents.index(agent)
+        self._others = [i for i in range(self.num_agents) if i != self._index]
+        self._policy_rngs = [np.random.default_rng() for _ in range(self.num_envs)]
+        self.metadata = {"autoreset_mode": self.autoreset_mode,
+                         "render_modes": [], "render_fps": FootballParallelEnv.metadata[
+                             "render_fps"]}
+        self.render_mode = None
+        template = self.batch.games[0]
+        dict_space = template.observations.space()
+        if self.flatten_observations:
+            size = sum(int(np.prod(s.shape)) for s in dict_space.spaces.values())
+            self.single_observation_space = spaces.Box(-np.inf, np.inf, (size,), np.float32)
+        else:
+            self.single_observation_space = dict_space
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.batch.num_actuators,),
+                                              np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict | None = None):
+        mask, _ = reset_mask(options, self.num_envs)
+        for j, s in enumerate(seed_list(seed, self.num_envs)):
+            if s is not None and mask[j]:  # FootballSingleAgentEnv.reset: policies use s + 1
+                self._policy_rngs[j] = np.random.default_rng(s + 1)
+        return super().reset(seed=seed, options=options)
+
+    def step(self, actions):
+        b = self.batch
+        n, a = self.num_envs, b.num_actuators
+        mine = check_actions(actions, (n, a))
+        resetting, stepping = self._begin_step(n)
+        joint = np.empty((n, self.num_agents, a))
+        joint[:, self._index] = mine
+        for j in np.flatnonzero(stepping):  # the single env draws them in agent order
+            joint[j, self._others] = self._policy_rngs[j].uniform(-1.0, 1.0,
+                                                                  (len(self._others), a))
+        b.run(resetting, stepping, joint)
+        observations, rewards, terminated, truncated, infos = self._finish_step(resetting)
+        return observations, rewards[:, self._index], terminated, truncated, infos
+
+    def _same_step_reset(self, ended, observations, infos) -> dict[str, Any]:
+        out = super()._same_step_reset(ended, observations, infos)
+        out["final_info"] = _with_masks(_take_rows(out["final_info"], ended), ended)
+        return out
+
+    def _observations(self) -> Any:
+        obs = self.batch.obs
+        i = self._index
+        if self.flatten_observations:
+            return np.concatenate([obs[k][:, i].reshape(self.num_envs, -1)
+                                   for k in self.observation_keys], axis=1)
+        return {k: obs[k][:, i].copy() for k in self.observation_keys}
+
+    def _infos(self) -> dict[str, Any]:
+        infos = self.batch.infos()
+        i = self._index
+        for key in PLAYER_INFO_KEYS:
+            infos[key] = infos[key][:, i]
+        infos["reward_channels"] = {k: v[:, i] for k, v in infos["reward_channels"].items()}
+        return _with_masks(infos, np.ones(self.num_envs, bool))
+
+
+def _take_rows(infos: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
+    """Drops the mask keys of a vector info dict (they are rebuilt for ``mask``)."""
+    return {k: (_take_rows(v, mask) if isinstance(v, dict) else v)
+            for k, v in infos.items() if not k.startswith("_")}
