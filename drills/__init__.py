@@ -28,6 +28,14 @@ DRILLS = {
 __all__ = ["DRILLS", "DribbleEnv", "FollowEnv", "KickToTargetEnv", "PriorObservation",
            "ShootEnv", "prior_observation_keys"]
 
+#: Registered id -> vector entry point (``drills.vector``).
+VECTOR_ENTRY_POINTS = {
+    "HumanoidFollow-v0": "drills.vector:follow",
+    "HumanoidDribble-v0": "drills.vector:dribble",
+    "HumanoidShoot-v0": "drills.vector:shoot",
+    "HumanoidKickToTarget-v0": "drills.vector:kick_to_target",
+}
+
 for _id, _entry in DRILLS.items():
     if _id not in gym.registry:
-        gym.register(id=_id, entry_point=_entry)
+        gym.register(id=_id, entry_point=_entry, vector_entry_point=VECTOR_ENTRY_POINTS[_id])

@@ -43,6 +43,7 @@ class DrillEnv(gym.Env):
 
     Args:
       render_mode: None, "rgb_array" or "human".
+      scene: a compiled scene to use instead of compiling one (``replica``).
       **overrides: fields of the drill's config dataclass (``config_class``).
     """
 
@@ -66,7 +67,8 @@ class DrillEnv(gym.Env):
     #: Instance attributes that make up the episode state (pickled with the physics).
     task_state: ClassVar[tuple[str, ...]] = ()
 
-    def __init__(self, render_mode: str | None = None, **overrides: Any):
+    def __init__(self, render_mode: str | None = None, *, scene: Scene | None = None,
+                 **overrides: Any):
         self.config = make_config(self.config_class(), overrides)
         c = self.config
         unknown = sorted(set(c.shaping_weights) - set(self.channels))
@@ -77,8 +79,14 @@ class DrillEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
         self.render_mode = render_mode
-        self.scene = Scene(1, 0, c.walker, c.walker_version, c.physics_timestep,
-                           c.control_timestep)
+        if scene is None:
+            scene = Scene(1, 0, c.walker, c.walker_version, c.physics_timestep,
+                          c.control_timestep)
+        elif (scene.num_home, scene.num_away, scene.walker_kind, scene.walker_version,
+              scene.physics_timestep, scene.control_timestep) != (
+                  1, 0, c.walker, c.walker_version, c.physics_timestep, c.control_timestep):
+            raise ValueError("scene was compiled for another walker or timestep")
+        self.scene = scene
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / c.control_timestep)))
         self.contacts = ContactTracker(self.scene)
         include_arena = bool(set(ARENA_KEYS) & set(self.football_keys))
@@ -99,6 +107,14 @@ class DrillEnv(gym.Env):
         self.observation_keys: tuple[str, ...] = tuple(sample)
         self.observation_space = spaces.Dict(
             {k: spaces.Box(-np.inf, np.inf, v.shape, np.float32) for k, v in sample.items()})
+
+    def replica(self, share_model: bool = False) -> DrillEnv:
+        """A new drill with this one's config on ``scene.replica(share_model)`` (no
+        recompilation, no rendering); it steps exactly like a drill compiled on its own."""
+        import dataclasses
+
+        fields = {f.name: getattr(self.config, f.name) for f in dataclasses.fields(self.config)}
+        return type(self)(scene=self.scene.replica(share_model), **fields)
 
     # ----------------------------------------------------------- subclass API
     def _setup(self) -> None:

@@ -533,3 +533,89 @@ def _take_rows(infos: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
     """Drops the mask keys of a vector info dict (they are rebuilt for ``mask``)."""
     return {k: (_take_rows(v, mask) if isinstance(v, dict) else v)
             for k, v in infos.items() if not k.startswith("_")}
+
+
+class ThreadedSyncVectorEnv(gym.vector.SyncVectorEnv):
+    """Gymnasium's ``SyncVectorEnv`` over ``envs`` whose steps and resets run on
+    ``ChunkRunner`` threads (chunk c: the envs that may share chunk c's model, see
+    ``replicate``); outcomes and infos are exactly ``SyncVectorEnv``'s.
+
+    For envs whose per-env Python is small next to their physics (the drills: one
+    player, drill-specific infos); football batches its infos in ``MatchBatch``.
+    """
+
+    def __init__(self, envs: Sequence[gym.Env], runner: ChunkRunner,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP):
+        super().__init__([lambda e=e: e for e in envs], copy=True,
+                         autoreset_mode=AutoresetMode(autoreset_mode))
+        self.runner = runner
+
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict | None = None):
+        n = self.num_envs
+        seeds = seed_list(seed, n)
+        mask, options = reset_mask(options, n)
+        self._terminations[mask] = False
+        self._truncations[mask] = False
+        self._autoreset_envs[mask] = False
+        results: list = [None] * n
+
+        def work(chunk: np.ndarray) -> None:
+            for i in chunk:
+                if mask[i]:
+                    results[i] = self.envs[i].reset(seed=seeds[i], options=options)
+
+        self.runner.run(work)
+        infos: dict[str, Any] = {}
+        for i in np.flatnonzero(mask):
+            self._env_obs[i], info = results[i]
+            infos = self._add_info(infos, info, i)
+        self._observations = gym.vector.utils.concatenate(
+            self.single_observation_space, self._env_obs, self._observations)
+        return self._copy(self._observations), infos
+
+    def step(self, actions):
+        n, mode = self.num_envs, self.autoreset_mode
+        actions = list(gym.vector.utils.iterate(self.action_space, actions))
+        if mode == AutoresetMode.DISABLED and self._autoreset_envs.any():
+            raise RuntimeError(
+                f"envs {np.flatnonzero(self._autoreset_envs).tolist()} ended; with autoreset "
+                "disabled reset them with reset(options={'reset_mask': mask}) first")
+        results: list = [None] * n
+        finals: list = [None] * n
+
+        def work(chunk: np.ndarray) -> None:
+            for i in chunk:
+                env = self.envs[i]
+                if mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
+                    obs, info = env.reset()
+                    results[i] = (obs, 0.0, False, False, info)
+                    continue
+                obs, reward, terminated, truncated, info = env.step(actions[i])
+                if mode == AutoresetMode.SAME_STEP and (terminated or truncated):
+                    finals[i] = {"final_obs": obs, "final_info": info}
+                    obs, info = env.reset()
+                results[i] = (obs, reward, terminated, truncated, info)
+
+        self.runner.run(work)
+        infos: dict[str, Any] = {}
+        for i in range(n):
+            (self._env_obs[i], self._rewards[i], self._terminations[i],
+             self._truncations[i], info) = results[i]
+            if finals[i] is not None:
+                infos = self._add_info(infos, finals[i], i)
+            infos = self._add_info(infos, info, i)
+        self._observations = gym.vector.utils.concatenate(
+            self.single_observation_space, self._env_obs, self._observations)
+        self._autoreset_envs = np.logical_or(self._terminations, self._truncations)
+        return (self._copy(self._observations), np.copy(self._rewards),
+                np.copy(self._terminations), np.copy(self._truncations), infos)
+
+    def _copy(self, observations):
+        from copy import deepcopy
+
+        return deepcopy(observations) if self.copy else observations
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.runner.close()
+        super().close_extras(**kwargs)

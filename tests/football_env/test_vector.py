@@ -1,0 +1,184 @@
+"""The threaded vector envs reproduce N single envs exactly (football_env.vector, drills.vector).
+
+Each test compares against Gymnasium's own ``SyncVectorEnv`` of single envs (or N
+single ``parallel_env``s), which defines the seeding (sub-env i gets s + i) and the
+autoreset semantics; more matches than threads make some matches share a model.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import drills
+import drills.vector
+import football_env
+from football_env.game import uniform_spawn
+from football_env.vector import FootballSelfPlayVectorEnv, FootballVectorEnv
+
+
+def goal_spawner(game, rng):
+    """Uniform kick-off, but in about half the kick-offs the ball flies into the away goal."""
+    uniform_spawn(game, rng)
+    if rng.uniform() < 0.5:
+        x = game.scene.pitch.half_length - 3.0
+        game.scene.place_ball((x, 0.0, 0.5), (15.0, 0.0, 0.0))
+
+
+#: BoxHead 2v2 on sampled pitches; 12 control steps per episode, goals in some sub-envs.
+KWARGS = dict(walker="boxhead", time_limit=0.36, spawner=goal_spawner)
+
+
+def assert_same(a, b, path="") -> None:
+    """Equal trees of dicts / arrays / scalars, dtypes included (object arrays elementwise)."""
+    if a is None or isinstance(a, (tuple, list)):
+        assert type(a) is type(b) and (a is None or len(a) == len(b)), path
+        for k, (x, y) in enumerate(zip(a or (), b or ())):
+            assert_same(x, y, f"{path}[{k}]")
+        return
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), (path, sorted(a), sorted(b))
+        for k in a:
+            assert_same(a[k], b[k], f"{path}/{k}")
+        return
+    a_arr, b_arr = np.asarray(a), np.asarray(b)
+    if a_arr.dtype == object:
+        assert b_arr.dtype == object and a_arr.shape == b_arr.shape, path
+        for x, y in zip(a_arr.ravel(), b_arr.ravel()):
+            assert_same(x, y, path)
+        return
+    assert a_arr.dtype == b_arr.dtype, (path, a_arr.dtype, b_arr.dtype)
+    np.testing.assert_array_equal(a_arr, b_arr, err_msg=path)
+
+
+def contract_infos(infos: dict) -> bool:
+    """Whether the single envs' infos follow contract 1 of the coordination notes (the
+    envcore branch); until they do, only observations, rewards and ends are compared."""
+    return "goal_team" in infos or "reward_channels" not in infos and "score" not in infos
+
+
+def run_both(vector, reference, steps: int, seed: int = 5) -> dict[str, int]:
+    """Steps both on the same random actions; returns counts of goals and episode ends."""
+    out, ref = vector.reset(seed=seed), reference.reset(seed=seed)
+    compare_infos = contract_infos(ref[1])
+    if compare_infos:
+        assert_same(out, ref, "reset")
+    assert_same(out[0], ref[0], "reset")
+    rng = np.random.default_rng(seed)
+    seen = {"goals": 0, "ends": 0}
+    for t in range(steps):
+        actions = rng.uniform(-1, 1, vector.action_space.shape).astype(np.float32)
+        out, ref = vector.step(actions), reference.step(actions)
+        assert_same(out[:4] + ((out[4] if compare_infos else None),),
+                    ref[:4] + ((ref[4] if compare_infos else None),), f"step {t}")
+        seen["goals"] += int(np.sum(out[4].get("goal_team", -1) >= 0))
+        seen["ends"] += int(np.sum(ref[2] | ref[3]))
+    seen["infos_compared"] = compare_infos
+    return seen
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_football_vector_env_equals_sync_vector_env_of_single_envs(mode):
+    vector = gym.make_vec("HumanoidFootball-v0", num_envs=3,
+                          vectorization_mode="vector_entry_point", num_threads=2,
+                          autoreset_mode=mode, **KWARGS)
+    assert isinstance(vector, FootballVectorEnv)
+    reference = gym.vector.SyncVectorEnv(
+        [lambda: gym.make("HumanoidFootball-v0", **KWARGS) for _ in range(3)], autoreset_mode=mode)
+    seen = run_both(vector, reference, steps=30)
+    assert seen["goals"] and seen["ends"] >= 3  # the comparison covered goals and autoresets
+    vector.close()
+    if not seen["infos_compared"]:
+        pytest.skip("single env infos predate contract 1 (envcore): infos not compared")
+
+
+def test_autoreset_disabled_needs_masked_reset_and_matches_sync():
+    mode = AutoresetMode.DISABLED
+    kwargs = dict(KWARGS, time_limit=0.09)  # 3 steps
+    vector = FootballVectorEnv(2, num_threads=1, autoreset_mode=mode, **kwargs)
+    reference = gym.vector.SyncVectorEnv(
+        [lambda: gym.make("HumanoidFootball-v0", **kwargs) for _ in range(2)], autoreset_mode=mode)
+    out, ref = vector.reset(seed=1), reference.reset(seed=1)
+    infos = contract_infos(ref[1])
+
+    def same(a, b):
+        assert_same(a if infos else a[:-1], b if infos else b[:-1])
+
+    same(out, ref)
+    actions = np.zeros(vector.action_space.shape, np.float32)
+    for _ in range(3):
+        same(vector.step(actions), reference.step(actions))
+    with pytest.raises(RuntimeError, match="reset_mask"):
+        vector.step(actions)
+    mask = np.array([True, False])
+    same(vector.reset(options={"reset_mask": mask}), reference.reset(options={"reset_mask": mask}))
+
+
+def test_self_play_form_reproduces_parallel_envs_seeded_s_plus_i():
+    n = 3
+    vector = FootballSelfPlayVectorEnv(n, num_threads=2, **KWARGS)
+    singles = [football_env.parallel_env(**KWARGS) for _ in range(n)]
+    agents = singles[0].possible_agents
+    obs, infos = vector.reset(seed=7)
+    assert obs["joints_pos"].shape[:2] == (n, len(agents))
+    rng = np.random.default_rng(0)
+    pending = [None] * n
+    for i, env in enumerate(singles):
+        pending[i] = env.reset(seed=7 + i)
+    for t in range(30):
+        for i in range(n):
+            single_obs, single_infos = pending[i][0], pending[i][-1]
+            for k, v in obs.items():
+                np.testing.assert_array_equal(
+                    v[i], np.stack([single_obs[a][k] for a in agents]), err_msg=f"{t} {k}")
+            for j, a in enumerate(agents):
+                if not contract_infos(single_infos[a]):
+                    continue
+                for key, value in single_infos[a].items():
+                    batched = infos[key]
+                    if key == "reward_channels":
+                        value = np.array([value[c] for c in batched])
+                        batched = np.stack(list(batched.values()), axis=-1)
+                    row = batched[i, j] if key in ("touched_ball", "fallen", "match_result",
+                                                   "reward_channels") else batched[i]
+                    np.testing.assert_array_equal(row, value, err_msg=f"{t} {key}")
+        actions = rng.uniform(-1, 1, (n, len(agents), 3))
+        obs, rewards, terminated, truncated, infos = vector.step(actions)
+        for i, env in enumerate(singles):
+            if not env.agents:  # NEXT_STEP: the vector env reset this match
+                pending[i] = env.reset()
+                np.testing.assert_array_equal(rewards[i], 0.0)
+                continue
+            step = env.step(dict(zip(agents, actions[i])))
+            pending[i] = step
+            np.testing.assert_array_equal(rewards[i], [step[1][a] for a in agents])
+            assert terminated[i] == step[2][agents[0]] and truncated[i] == step[3][agents[0]]
+    vector.close()
+
+
+@pytest.mark.parametrize("drill_id, walker", [
+    *[(d, "boxhead") for d in sorted(drills.DRILLS)],
+    *[pytest.param(d, "humanoid", marks=pytest.mark.slow) for d in sorted(drills.DRILLS)]])
+def test_drill_vector_envs_equal_sync_vector_env(drill_id, walker):
+    kwargs = dict(walker=walker, walker_version="2019", time_limit=0.3)
+    vector = gym.make_vec(drill_id, num_envs=3, vectorization_mode="vector_entry_point",
+                          num_threads=2, **kwargs)
+    assert isinstance(vector, drills.vector.DrillVectorEnv)
+    reference = gym.vector.SyncVectorEnv([lambda: gym.make(drill_id, **kwargs) for _ in range(3)])
+    assert run_both(vector, reference, steps=12, seed=3)["ends"] >= 3
+    vector.close()
+
+
+def test_bad_input_is_refused_clearly():
+    vector = FootballVectorEnv(2, num_threads=1, walker="boxhead")
+    with pytest.raises(RuntimeError, match="before reset"):
+        vector.step(np.zeros(vector.action_space.shape))
+    vector.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
+        vector.step(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="NaN"):
+        vector.step(np.full(vector.action_space.shape, np.nan))
+    with pytest.raises(ValueError, match="render"):
+        FootballVectorEnv(1, walker="boxhead", render_mode="rgb_array")
