@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import gymnasium as gym
 import mujoco
@@ -36,7 +35,7 @@ from football_env.vector import FootballSelfPlayVectorEnv, default_num_threads
 
 
 def load() -> str:
-    return "load %.1f %.1f %.1f" % os.getloadavg()
+    return "load " + " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
 def rss_mb() -> float:

@@ -60,7 +60,7 @@ class ContactTracker:
         if g is None:
             return
         s = self.scene
-        other = np.concatenate([g[g[:, 0] == s.ball_geom, 1], g[g[:, 1] == s.ball_geom, 0]])
+        other = g[:, ::-1][g == s.ball_geom]  # the geom in contact with the ball
         if other.size:
             owners = s.geom_player[other]
             self.touch[owners[owners >= 0]] = True
@@ -69,13 +69,16 @@ class ContactTracker:
         """One control step of the scene's physics with its contacts tracked (and
         ``on_substep`` called after each substep); True if the physics blew up."""
         self.begin_step()
-
-        def after_substep() -> None:
-            self.after_substep()
-            if on_substep is not None:
+        if not self._ball_near:
+            callback = on_substep
+        elif on_substep is None:
+            callback = self.after_substep
+        else:
+            def callback() -> None:
+                self.after_substep()
                 on_substep()
 
-        unstable = self.scene.step_physics(after_substep)
+        unstable = self.scene.step_physics(callback)
         self.end_step()
         return unstable
 
@@ -85,8 +88,7 @@ class ContactTracker:
         ground = np.zeros(s.num_players, dtype=bool)
         g = self._contacts()
         if g is not None:
-            body = np.concatenate([g[g[:, 0] == s.ground_geom, 1],
-                                   g[g[:, 1] == s.ground_geom, 0]])
+            body = g[:, ::-1][g == s.ground_geom]  # the geoms touching the ground
             ground[s.geom_player[body[s.geom_upper_body[body]]]] = True
         self._steps_clear = np.where(ground, 0, self._steps_clear + 1)
         recovering = self._steps_clear < constants.FALLEN_RECOVERY_STEPS

@@ -172,10 +172,14 @@ class FootballGame:
         s, d = self.scene, self.scene.data
         d.ctrl[s.actuator_ids] = actions
         self.observations.prev_action[:] = actions
-        goals = []
-        unstable = self.unstable = self.contacts.step_physics(
-            lambda: goals.append(s.goal_scored()))
-        goal = next((g for g in goals if g), 0)
+        goal = 0
+
+        def first_goal() -> None:  # the first substep with the ball in a goal counts
+            nonlocal goal
+            if not goal:
+                goal = s.goal_scored()
+
+        unstable = self.unstable = self.contacts.step_physics(first_goal)
         self.step_count += 1
         touched = np.flatnonzero(self.contacts.touch)
         if touched.size:

@@ -41,8 +41,14 @@ CHANNELS = (
 TERRITORY_GRID = 16
 
 
+def _norm(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v, axis=-1, keepdims=True)`` of a float array, without its checks
+    (the same operations, so the same bits)."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=True))
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / (np.linalg.norm(v, axis=-1, keepdims=True) + 1e-7)
+    return v / (_norm(v) + 1e-7)
 
 
 def velocity_to_target(pos_xy: np.ndarray, vel_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
@@ -59,9 +65,10 @@ def field_grid(half_length: float, half_width: float, grid: int = TERRITORY_GRID
 
 def territory(player_xy: np.ndarray, team: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Per-team share (2,) of the ``points`` whose closest player is on that team."""
-    delta = points[:, None, :] - player_xy[None, :, :]
-    owner = team[np.argmin(np.einsum("pnd,pnd->pn", delta, delta), axis=1)]
-    home = float(np.mean(owner == 0))
+    dx = points[:, 0:1] - player_xy[:, 0]
+    dy = points[:, 1:2] - player_xy[:, 1]
+    owner = team[np.argmin(dx * dx + dy * dy, axis=1)]
+    home = np.count_nonzero(owner == 0) / len(owner)
     return np.array([home, 1.0 - home])
 
 
@@ -75,6 +82,8 @@ class RewardChannels:
         self._same_team = team[:, None] == team[None, :]
         self._teammate = self._same_team & ~np.eye(n, dtype=bool)
         self._team_sign = np.where(team == 0, 1, -1)
+        self._has_teammate = self._teammate.any(axis=1)
+        self._mates = [np.flatnonzero(row) for row in self._teammate]
         self._index = np.arange(n)
         self._pitch_cache: tuple | None = None  # (pitch, field grid, opponent goal per player)
 
@@ -99,8 +108,7 @@ class RewardChannels:
         ball_vel = s.ball_vel()
         pos = d.xpos[s.root_body]
         vel = d.cvel[s.root_body, 3:]
-        scored = (goal * self._team_sign) > 0
-        conceded = (goal * self._team_sign) < 0
+        signed = goal * self._team_sign
         to_ball = velocity_to_target(pos[:, :2], vel[:, :2], ball[None, :2])
         offset = ball[None] - pos
         dist = np.einsum("nd,nd->n", offset, offset)
@@ -109,13 +117,13 @@ class RewardChannels:
         ball_to_goal = _unit(target_goal - ball[None]) @ ball_vel
         share = territory(pos[:, :2], team, grid)
         after_kick = np.zeros(len(team))
-        if last_touch >= 0 and self._teammate[last_touch].any():
-            mates = np.flatnonzero(self._teammate[last_touch])
-            nearest = mates[np.argmin(np.linalg.norm(pos[mates] - ball[None], axis=1))]
+        if last_touch >= 0 and self._has_teammate[last_touch]:
+            mates = self._mates[last_touch]
+            nearest = mates[np.argmin(_norm(pos[mates] - ball[None])[:, 0])]
             after_kick[last_touch] = float(np.dot(_unit(pos[nearest] - ball), ball_vel))
         return {
-            "scoring": scored.astype(float),
-            "conceding": np.where(conceded, -1.0, 0.0),
+            "scoring": (signed > 0).astype(float),
+            "conceding": np.where(signed < 0, -1.0, 0.0),
             "closest_velocity_to_ball": np.where(closest, to_ball, 0.0),
             "velocity_ball_to_goal": ball_to_goal,
             "velocity_player_to_ball": to_ball,

@@ -37,6 +37,7 @@ _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 #: MuJoCo warnings that mean the simulation blew up.
 INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+_INSTABILITY_INDEX = np.array([int(w) for w in INSTABILITY_WARNINGS])
 
 
 class _ModelSlot:
@@ -479,20 +480,22 @@ class Scene:
         """
         self.activate()
         m, d = self.model, self.data
-        warnings_before = sum(d.warning[w].number for w in INSTABILITY_WARNINGS)
-        flags = m.opt.disableflags
-        m.opt.disableflags = flags | _SENSORS_OFF
+        warnings_before = int(d.warning.number[_INSTABILITY_INDEX].sum())
+        opt = m.opt
+        flags = opt.disableflags
+        opt.disableflags = flags | _SENSORS_OFF
+        last = self.n_substeps - 1
         try:
             for k in range(self.n_substeps):
-                if k == self.n_substeps - 1:
-                    m.opt.disableflags = flags
+                if k == last:
+                    opt.disableflags = flags
                 mujoco.mj_step2(m, d)
                 mujoco.mj_step1(m, d)
                 if after_substep is not None:
                     after_substep()
         finally:
-            m.opt.disableflags = flags
-        return bool(sum(d.warning[w].number for w in INSTABILITY_WARNINGS) > warnings_before
+            opt.disableflags = flags
+        return bool(int(d.warning.number[_INSTABILITY_INDEX].sum()) > warnings_before
                     or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
 
     def goal_scored(self) -> int:
@@ -500,7 +503,7 @@ class Scene:
         away goal box (home scores), -1 inside the home goal box, else 0."""
         depth, half_goal, height = constants.GOAL_SIZE
         half_length = self.pitch.half_length
-        x, y, z = self.ball_pos()
+        x, y, z = self.data.geom_xpos[self.ball_geom].tolist()
         if abs(y) >= half_goal or not 0.0 < z < 2 * height:
             return 0
         if -half_length < x < -half_length + 2 * depth:
