@@ -27,6 +27,10 @@ from football_env.observations import ObservationBuilder
 from football_env.rewards import RewardChannels
 from football_env.scene import PitchGeometry, Scene, half_size_from_area
 
+#: Distance (m) from a goal mouth beyond which the ball cannot reach a goal within one
+#: 30 ms control step (it would need more than 150 m/s): no per-substep goal check then.
+GOAL_RANGE = 5.0
+
 #: A spawner places the ball and players for a kick-off: ``spawner(game, rng)``.
 Spawner = Callable[["FootballGame", np.random.Generator], None]
 
@@ -179,7 +183,8 @@ class FootballGame:
             if not goal:
                 goal = s.goal_scored()
 
-        unstable = self.unstable = self.contacts.step_physics(first_goal)
+        near = s.ball_near_goal(GOAL_RANGE)
+        unstable = self.unstable = self.contacts.step_physics(first_goal if near else None)
         self.step_count += 1
         touched = np.flatnonzero(self.contacts.touch)
         if touched.size:

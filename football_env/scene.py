@@ -512,6 +512,11 @@ class Scene:
             return 1
         return 0
 
+    def ball_near_goal(self, distance: float) -> bool:
+        """Whether the ball centre is within ``distance`` (m, along the pitch) of a goal box."""
+        x = abs(float(self.data.geom_xpos[self.ball_geom, 0]))
+        return x > self.pitch.half_length - 2 * constants.GOAL_SIZE[0] - distance
+
     # ------------------------------------------------------------------ state
     def ball_pos(self) -> np.ndarray:
         """Centre of the ball (the geom; the ball body's origin is at its bottom)."""
