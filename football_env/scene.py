@@ -38,6 +38,8 @@ _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 _INSTABILITY_INDEX = np.array([int(w) for w in INSTABILITY_WARNINGS])
+#: The ``MjModel`` fields of the pitch that the simulation reads (the others are visuals).
+_PHYSICS_PITCH_FIELDS = ("body_pos", "geom_size", "geom_aabb", "geom_rbound")
 
 
 class _ModelSlot:
@@ -185,11 +187,14 @@ class Scene:
 
     def activate(self) -> None:
         """Writes this scene's pitch into its model if another scene sharing the model
-        wrote its own since (a no-op for a scene with a model of its own)."""
+        wrote its own since (a no-op for a scene with a model of its own). Only the rows
+        the simulation reads (walls, field box, goals, ground) are written: render a
+        scene that shares its model only after ``set_pitch``."""
         if self._slot.owner is self:
             return
         m = self.model
-        for field, (rows, values) in self._pitch_patch.items():
+        for field in _PHYSICS_PITCH_FIELDS:
+            rows, values = self._pitch_patch[field]
             getattr(m, field)[rows] = values
         self._slot.owner = self
 
