@@ -192,7 +192,8 @@ class MatchBatch:
         self.num_players = p = scene.num_players
         self.num_actuators = scene.num_actuators
         sample = template.observations.build()
-        self.observation_keys: tuple[str, ...] = tuple(sample)
+        #: In the single env's order (its ``spaces.Dict`` sorts them), which flattening follows.
+        self.observation_keys: tuple[str, ...] = tuple(template.observations.space().spaces)
         self.obs = {k: np.zeros((n, *v.shape), np.float32) for k, v in sample.items()}
         self.channels = np.zeros((n, len(INFO_CHANNELS), p))
         self._game_channels = [INFO_CHANNELS.index(c) for c in reward_channels.CHANNELS]

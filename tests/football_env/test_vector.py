@@ -94,9 +94,9 @@ def test_football_vector_env_equals_sync_vector_env_of_single_envs(mode):
         pytest.skip("single env infos predate contract 1 (envcore): infos not compared")
 
 
-def test_autoreset_disabled_needs_masked_reset_and_matches_sync():
+def test_autoreset_disabled_needs_masked_reset_and_matches_sync_flattened():
     mode = AutoresetMode.DISABLED
-    kwargs = dict(KWARGS, time_limit=0.09)  # 3 steps
+    kwargs = dict(KWARGS, time_limit=0.09, flatten_observations=True)  # 3 steps
     vector = FootballVectorEnv(2, num_threads=1, autoreset_mode=mode, **kwargs)
     reference = gym.vector.SyncVectorEnv(
         [lambda: gym.make("HumanoidFootball-v0", **kwargs) for _ in range(2)], autoreset_mode=mode)
