@@ -116,18 +116,17 @@ def test_autoreset_disabled_needs_masked_reset_and_matches_sync_flattened():
     same(vector.reset(options={"reset_mask": mask}), reference.reset(options={"reset_mask": mask}))
 
 
-def test_self_play_form_reproduces_parallel_envs_seeded_s_plus_i():
-    n = 3
-    vector = FootballSelfPlayVectorEnv(n, num_threads=2, **KWARGS)
-    singles = [football_env.parallel_env(**KWARGS) for _ in range(n)]
+def compare_self_play(kwargs: dict, n: int, threads: int, steps: int) -> None:
+    """The self-play form against n ``parallel_env``s seeded 7 + i, NEXT_STEP autoreset."""
+    vector = FootballSelfPlayVectorEnv(n, num_threads=threads, **kwargs)
+    singles = [football_env.parallel_env(**kwargs) for _ in range(n)]
     agents = singles[0].possible_agents
+    size = singles[0].action_space(agents[0]).shape[0]
     obs, infos = vector.reset(seed=7)
     assert obs["joints_pos"].shape[:2] == (n, len(agents))
     rng = np.random.default_rng(0)
-    pending = [None] * n
-    for i, env in enumerate(singles):
-        pending[i] = env.reset(seed=7 + i)
-    for t in range(30):
+    pending = [env.reset(seed=7 + i) for i, env in enumerate(singles)]
+    for t in range(steps):
         for i in range(n):
             single_obs, single_infos = pending[i][0], pending[i][-1]
             for k, v in obs.items():
@@ -144,7 +143,7 @@ def test_self_play_form_reproduces_parallel_envs_seeded_s_plus_i():
                     row = batched[i, j] if key in ("touched_ball", "fallen", "match_result",
                                                    "reward_channels") else batched[i]
                     np.testing.assert_array_equal(row, value, err_msg=f"{t} {key}")
-        actions = rng.uniform(-1, 1, (n, len(agents), 3))
+        actions = rng.uniform(-1, 1, (n, len(agents), size))
         obs, rewards, terminated, truncated, infos = vector.step(actions)
         for i, env in enumerate(singles):
             if not env.agents:  # NEXT_STEP: the vector env reset this match
@@ -156,6 +155,21 @@ def test_self_play_form_reproduces_parallel_envs_seeded_s_plus_i():
             np.testing.assert_array_equal(rewards[i], [step[1][a] for a in agents])
             assert terminated[i] == step[2][agents[0]] and truncated[i] == step[3][agents[0]]
     vector.close()
+
+
+def test_self_play_form_reproduces_parallel_envs_seeded_s_plus_i():
+    compare_self_play(KWARGS, n=3, threads=2, steps=30)
+
+
+@pytest.mark.parametrize("version", ["2019", pytest.param("2020", marks=pytest.mark.slow)])
+def test_self_play_humanoids_sharing_a_model_reproduce_parallel_envs(version):
+    compare_self_play(dict(team_size=1, walker_version=version, time_limit=0.15), n=2,
+                      threads=1, steps=7)
+
+
+@pytest.mark.slow
+def test_self_play_humanoid_2v2_reproduces_parallel_envs():
+    compare_self_play(dict(walker_version="2019", time_limit=0.6), n=3, threads=2, steps=25)
 
 
 @pytest.mark.parametrize("drill_id, walker", [
