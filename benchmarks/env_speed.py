@@ -15,8 +15,10 @@ Measures, on uniformly random actions (2v2 humanoids, walker 2019 by default):
     and a Gymnasium ``AsyncVectorEnv`` of single envs (one process per core);
   * scaling: 1, 2, 4, ... matches in one process: control steps/s of all matches
     together, and resident memory per match.
-Prints the load average (``os.getloadavg``) beside each section: other processes on
-the machine skew every figure, so compare figures of one run only.
+Prints the load average (``os.getloadavg``) beside each section and the cores the
+vector env kept busy (CPU time / wall time): other processes on the machine skew every
+figure (with Linux's autogroup scheduling a loaded machine gives this session one fair
+share however many threads or processes it runs), so compare figures of one run only.
 """
 
 from __future__ import annotations
@@ -94,15 +96,17 @@ def bench_dm_control(steps: int, resets: int, walker_version: str) -> dict[str, 
     return {"steps_per_s": step_rate, "reset_ms": reset_ms}
 
 
-def bench_vector(envs: FootballSelfPlayVectorEnv, steps: int) -> float:
-    """Control steps per second of all matches together."""
+def bench_vector(envs: FootballSelfPlayVectorEnv, steps: int) -> tuple[float, float]:
+    """Control steps per second of all matches together, and the cores this process kept
+    busy meanwhile (CPU time / wall time)."""
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (8, envs.num_envs, envs.num_agents, 56))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for i in range(steps):
         envs.step(actions[i % 8])
-    return envs.num_envs * steps / (time.perf_counter() - start)
+    wall = time.perf_counter() - start
+    return envs.num_envs * steps / wall, (time.process_time() - cpu) / wall
 
 
 def bench_threaded_physics(envs: FootballSelfPlayVectorEnv, steps: int) -> dict[str, float]:
@@ -188,16 +192,18 @@ def main(argv=None) -> None:
           f"share of the one-core physics limit: {ours['steps_per_s'] / limit:.0%}")
 
     print(f"\nmatches in one process ({args.vector_steps} steps each, {cores} threads)")
-    print(f"{'matches':>8s}{'steps/s':>10s}{'x one env':>10s}{'MB/match':>10s}   load")
+    print(f"{'matches':>8s}{'steps/s':>10s}{'x one env':>10s}{'MB/match':>10s}"
+          f"{'cores busy':>12s}   load")
     table = {}
     for n in args.matches:
         before = rss_mb()
         envs = FootballSelfPlayVectorEnv(n, walker_version=v, time_limit=1e6)
         envs.reset(seed=0)
         memory = (rss_mb() - before) / n
-        rate = bench_vector(envs, args.vector_steps)
+        rate, busy = bench_vector(envs, args.vector_steps)
         table[n] = (rate, envs)
-        print(f"{n:8d}{rate:10.0f}{rate / ours['steps_per_s']:10.2f}{memory:10.0f}   {load()}")
+        print(f"{n:8d}{rate:10.0f}{rate / ours['steps_per_s']:10.2f}{memory:10.0f}"
+              f"{busy:12.2f}   {load()}")
         if n != max(args.matches):
             envs.close()
     best_n = max(args.matches)
