@@ -28,7 +28,7 @@ from football_env.events import ContactTracker
 from football_env.observations import ARENA_KEYS, ObservationBuilder, to_egocentric
 from football_env.render import MatchRenderer
 from football_env.scene import Scene, half_size_from_area
-from football_env.validation import check_action
+from football_env.validation import check_action, check_render
 
 #: Metres a placed player keeps from the hoardings.
 _WALL_CLEARANCE = 0.5
@@ -67,15 +67,14 @@ class DrillEnv(gym.Env):
     task_state: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, render_mode: str | None = None, **overrides: Any):
-        self.config = make_config(self.config_class(), overrides)
+        self.config = make_config(self.config_class(), overrides,
+                                  owner=f"{type(self).__name__}.__init__")
         c = self.config
         unknown = sorted(set(c.shaping_weights) - set(self.channels))
         if unknown:
             raise ValueError(f"shaping_weights names unknown channels {unknown}; "
                              f"{type(self).__name__} has {list(self.channels)}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                             f"got {render_mode!r}")
+        check_render(render_mode, self.metadata["render_modes"], c.render_width, c.render_height)
         self.render_mode = render_mode
         self.scene = Scene(1, 0, c.walker, c.walker_version, c.physics_timestep,
                            c.control_timestep)
@@ -89,6 +88,7 @@ class DrillEnv(gym.Env):
         self.step_count = 0
         self.touches = 0
         self._episode_over = True
+        self._has_reset = False
         self._renderer = (MatchRenderer(self.scene.model, render_mode, c.render_width,
                                         c.render_height) if render_mode is not None else None)
         self.action_space = spaces.Box(-1.0, 1.0, (self.scene.num_actuators,), np.float32)
@@ -211,13 +211,16 @@ class DrillEnv(gym.Env):
         super().reset(seed=seed)
         self._reset_physics(self.np_random)
         self._episode_over = False
+        self._has_reset = True
         if self.render_mode == "human":
             self.render()
-        return self._observe(), {"physics_unstable": False, **self._info()}
+        return self._observe(), self._make_info(dict.fromkeys(self.channels, 0.0), False)
 
     # ----------------------------------------------------------------- step
     def step(self, action):
         if self._episode_over:
+            if not self._has_reset:
+                raise RuntimeError("step() called before reset(); call reset() first")
             raise RuntimeError("step() called after the episode ended; call reset() first")
         s = self.scene
         action = check_action("player", action, s.num_actuators)
@@ -233,18 +236,23 @@ class DrillEnv(gym.Env):
         terminated = bool(self._terminated()) and not unstable
         truncated = bool(unstable or self.step_count >= self._episode_steps())
         self._episode_over = terminated or truncated
-        info = {
-            "reward_channels": channels,
-            "fitness": channels[self.fitness_channel],
-            "touched_ball": touched,
-            "fallen": bool(self.contacts.fallen[0]),
-            "physics_unstable": unstable,
-            **self._info(),
-        }
+        info = self._make_info(channels, unstable)
         observation = self._observe()
         if self.render_mode == "human":
             self.render()
         return observation, float(reward), terminated, truncated, info
+
+    def _make_info(self, channels: dict[str, float], unstable: bool) -> dict[str, Any]:
+        """The info of a step (or of reset, with zero channels): the same keys and types
+        at reset and every step (``docs/drills.md``)."""
+        return {
+            "reward_channels": channels,
+            "fitness": channels[self.fitness_channel],
+            "touched_ball": bool(self.contacts.touch[0]),
+            "fallen": bool(self.contacts.fallen[0]),
+            "physics_unstable": bool(unstable),
+            **self._info(),
+        }
 
     def _observe(self) -> dict[str, np.ndarray]:
         batch = self.observations.build()
@@ -294,7 +302,7 @@ class DrillEnv(gym.Env):
             "physics": (d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.ctrl.copy(),
                         d.qacc_warmstart.copy(), d.time),
             "pitch": (self.scene.pitch.half_length, self.scene.pitch.half_width),
-            "counters": (self.step_count, self.touches, self._episode_over),
+            "counters": (self.step_count, self.touches, self._episode_over, self._has_reset),
             "contacts": (self.contacts.fallen.copy(), self.contacts._steps_clear.copy(),
                          self.contacts.touch.copy()),
             "prev_action": self.observations.prev_action.copy(),
@@ -317,7 +325,7 @@ class DrillEnv(gym.Env):
         d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = qpos, qvel, act, ctrl
         mujoco.mj_forward(s.model, d)
         d.qacc_warmstart[:] = warmstart
-        self.step_count, self.touches, self._episode_over = state["counters"]
+        self.step_count, self.touches, self._episode_over, self._has_reset = state["counters"]
         c = self.contacts
         c.fallen[:], c._steps_clear[:], c.touch[:] = state["contacts"]
         self.observations.prev_action[:] = state["prev_action"]

@@ -1,7 +1,10 @@
 """Drill configuration: one frozen dataclass per drill, every knob a constructor keyword.
 
 ``gym.make("HumanoidFollow-v0", target_speed=(1.0, 2.0))`` overrides one field of
-``FollowConfig``; unknown keywords raise ``TypeError``. The paper (Section 3.3, Table
+``FollowConfig``; an unknown keyword raises Python's own ``TypeError`` wording
+(``FollowEnv.__init__() got an unexpected keyword argument 'frameskip'``), on which
+keyword probing such as TorchRL's ``GymEnv`` relies. The shared fields are validated with
+``football_env.validation``, as the football env's keywords are. The paper (Section 3.3, Table
 "Training drills") leaves episode lengths, speeds and ranges open; the defaults chosen
 here, and why, are in ``docs/drills.md``.
 """
@@ -13,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
-from football_env import constants
+from football_env import constants, validation
 from football_env.scene import half_size_from_area
 
 #: Default arena half extents (m) of every drill: the football pitch of median area,
@@ -50,7 +53,7 @@ class DrillConfig:
     pitch_half_size: tuple[float, float] | None = DEFAULT_PITCH_HALF_SIZE
     field_margin: float = 1.0
     walker: str = "humanoid"
-    walker_version: str = "2020"
+    walker_version: str = "2019"
     physics_timestep: float = constants.PHYSICS_TIMESTEP
     control_timestep: float = constants.CONTROL_TIMESTEP
     shaping_weights: Mapping[str, float] = field(default_factory=dict)
@@ -58,26 +61,33 @@ class DrillConfig:
     render_height: int = 480
 
     def validate(self) -> None:
-        """Raises ``ValueError`` naming the first bad field."""
-        if not self.time_limit > 0:
-            raise ValueError(f"time_limit must be positive seconds, got {self.time_limit!r}")
-        if self.field_margin < 0:
-            raise ValueError(f"field_margin must be >= 0 metres, got {self.field_margin!r}")
-        if self.pitch_half_size is not None and len(self.pitch_half_size) != 2:
-            raise ValueError(f"pitch_half_size must be (length, width) in metres, "
-                             f"got {self.pitch_half_size!r}")
+        """Raises ``ValueError`` / ``TypeError`` naming the first bad field and its range."""
+        _, control = validation.check_timesteps(self.physics_timestep, self.control_timestep)
+        validation.check_time_limit(self.time_limit, control)
+        validation.check_number("field_margin", self.field_margin, "metres", strict=False)
+        validation.check_pitch_half_size(self.pitch_half_size)
+        validation.check_choice("walker", self.walker, ("humanoid",))
+        validation.check_choice("walker_version", self.walker_version, ("2019", "2020"))
+        validation.check_int("render_width", self.render_width, 1, validation.MAX_RENDER_SIZE)
+        validation.check_int("render_height", self.render_height, 1,
+                             validation.MAX_RENDER_SIZE)
+        if not isinstance(self.shaping_weights, Mapping):
+            raise TypeError(f"shaping_weights must be a mapping {{channel: weight}}, "
+                            f"got {self.shaping_weights!r}")
 
 
 C = TypeVar("C", bound=DrillConfig)
 
 
-def make_config(default: C, overrides: Mapping[str, Any]) -> C:
-    """``default`` with ``overrides`` applied, validated; ``TypeError`` for unknown fields."""
+def make_config(default: C, overrides: Mapping[str, Any], owner: str = "__init__") -> C:
+    """``default`` with ``overrides`` applied, validated. An unknown field raises
+    ``TypeError`` in Python's wording for ``owner`` (``"DribbleEnv.__init__"``)."""
     names = {f.name for f in dataclasses.fields(default)}
-    unknown = sorted(set(overrides) - names)
+    unknown = [k for k in overrides if k not in names]
     if unknown:
-        raise TypeError(f"{type(default).__name__} has no field(s) {unknown}; "
-                        f"fields are {sorted(names)}")
+        raise TypeError(f"{owner}() got an unexpected keyword argument {unknown[0]!r} "
+                        f"(keywords: render_mode and the fields of {type(default).__name__}: "
+                        f"{', '.join(sorted(names))})")
     config = dataclasses.replace(default, **overrides)
     config.validate()
     return config

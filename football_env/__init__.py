@@ -2,7 +2,10 @@
 
 ``football_env.parallel_env(**kwargs)`` gives the PettingZoo ``ParallelEnv``,
 ``football_env.env(**kwargs)`` its AEC form, and importing the package
-registers the Gymnasium single-agent view ``HumanoidFootball-v0``.
+registers every Gymnasium id of the suite (``ENV_IDS``): the single-agent view
+``HumanoidFootball-v0`` and the four drills (their modules are imported only when
+made). In a subprocess worker that has not imported the package, prefix the id with
+the module: ``gym.make("football_env:HumanoidDribble-v0")``.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from football_env.parallel_env import FootballParallelEnv  # noqa: E402
 from football_env.scenarios import with_scenario  # noqa: E402
 from football_env.single_agent import FootballSingleAgentEnv  # noqa: E402
 
-__all__ = ["FootballParallelEnv", "FootballSingleAgentEnv", "parallel_env", "env"]
+__all__ = ["ENV_IDS", "FootballParallelEnv", "FootballSingleAgentEnv", "parallel_env", "env"]
 
 
 def parallel_env(scenario: str = "football", **kwargs) -> FootballParallelEnv:
@@ -57,9 +60,15 @@ def env(scenario: str = "football", **kwargs):
     return wrappers.OrderEnforcingWrapper(aec)
 
 
-if "HumanoidFootball-v0" not in gym.registry:
-    gym.register(
-        id="HumanoidFootball-v0",
-        entry_point="football_env.single_agent:FootballSingleAgentEnv",
-        disable_env_checker=False,
-    )
+#: Every Gymnasium id of the suite -> entry point, registered on import.
+ENV_IDS = {
+    "HumanoidFootball-v0": "football_env.single_agent:FootballSingleAgentEnv",
+    "HumanoidFollow-v0": "drills.follow:FollowEnv",
+    "HumanoidDribble-v0": "drills.dribble:DribbleEnv",
+    "HumanoidShoot-v0": "drills.shoot:ShootEnv",
+    "HumanoidKickToTarget-v0": "drills.kick_to_target:KickToTargetEnv",
+}
+
+for _id, _entry in ENV_IDS.items():
+    if _id not in gym.registry:
+        gym.register(id=_id, entry_point=_entry)

@@ -65,8 +65,9 @@ def main(argv=None) -> dict:
             for agent in agents:
                 touches[agent] += infos[agent]["touched_ball"]
                 fallen[agent] += infos[agent]["fallen"]
-            if infos[agents[0]]["possession"]:
-                possession[infos[agents[0]]["possession"]] += 1
+            team = infos[agents[0]]["possession"]  # -1 none, 0 home, 1 away
+            if team >= 0:
+                possession[("home", "away")[team]] += 1
             if writer and steps % args.video_every == 0:
                 tick = time.perf_counter()
                 try:
@@ -81,7 +82,7 @@ def main(argv=None) -> dict:
             writer.close()
         env.close()
     elapsed = time.perf_counter() - start - render_seconds
-    home, away = infos[agents[0]]["score"]
+    home, away = (int(g) for g in infos[agents[0]]["score"])
     owned = max(1, sum(possession.values()))
     summary = {
         "score": (home, away),

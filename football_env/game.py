@@ -21,14 +21,46 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from football_env import constants
+from football_env import constants, validation
 from football_env.events import ContactTracker
-from football_env.observations import ObservationBuilder
+from football_env.observations import ARENA_FRAMES, ObservationBuilder
 from football_env.rewards import RewardChannels
 from football_env.scene import PitchGeometry, Scene, half_size_from_area
 
 #: A spawner places the ball and players for a kick-off: ``spawner(game, rng)``.
 Spawner = Callable[["FootballGame", np.random.Generator], None]
+#: Keys of ``reset(options=...)`` placement (contract 6 of the suite).
+PLACEMENT_KEYS = ("ball_pos", "player_pos", "player_yaw")
+
+
+def check_placement(options: dict | None, num_players: int) -> dict[str, np.ndarray]:
+    """Validates ``reset(options=...)``: any subset of ``PLACEMENT_KEYS``, finite values,
+    ``ball_pos`` (x, y) or (x, y, z), ``player_pos`` (n, 2), ``player_yaw`` (n,), metres /
+    radians in world coordinates (home attacks +x). Returns them as float arrays."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise TypeError(f"options must be a dict with keys among {PLACEMENT_KEYS}, "
+                        f"got {type(options).__name__}")
+    unknown = sorted(set(options) - set(PLACEMENT_KEYS))
+    if unknown:
+        raise ValueError(f"unknown reset options {unknown}; accepted: {list(PLACEMENT_KEYS)}")
+    shapes = {"ball_pos": ((2,), (3,)), "player_pos": ((num_players, 2),),
+              "player_yaw": ((num_players,),)}
+    out = {}
+    for key, value in options.items():
+        if value is None:
+            continue
+        array = np.asarray(value)
+        if array.dtype.kind not in "iuf" or array.shape not in shapes[key]:
+            wanted = " or ".join(str(s) for s in shapes[key])
+            raise ValueError(f"options[{key!r}] must be real numbers of shape {wanted}, got "
+                             f"{value!r}")
+        array = array.astype(np.float64)
+        if not np.isfinite(array).all():
+            raise ValueError(f"options[{key!r}] must be finite, got {value!r}")
+        out[key] = array
+    return out
 
 def uniform_spawn(game: FootballGame, rng: np.random.Generator) -> None:
     """dm_control's ``UniformInitializer``: ball and players uniform in the central
@@ -55,7 +87,7 @@ class StepOutcome:
 
     goal: int  # +1 home scored, -1 away scored, 0 none
     scorer: int  # last toucher before the goal, -1 if none or no goal
-    channels: dict[str, np.ndarray]
+    channels: dict[str, np.ndarray]  # rewards.CHANNELS; "match_result" set on the last step
     touch: np.ndarray
     fallen: np.ndarray
     unstable: bool
@@ -69,7 +101,8 @@ class FootballGame:
     Args:
       team_size: players per team (1 to 11).
       walker: "humanoid" (56-DoF CMU humanoid) or "boxhead" (dm_control BoxHead).
-      walker_version: "2020" (V2020 gains and force limits) or "2019".
+      walker_version: "2019" (default: dm_control soccer's CMU humanoid, the paper's body)
+        or "2020" (V2020 gains, force limits and actuator filter).
       time_limit: episode length in seconds (truncation).
       terminate_on_goal: end the episode at the first goal instead of restarting play.
       physics_timestep, control_timestep: seconds (control must be a multiple).
@@ -83,7 +116,7 @@ class FootballGame:
         self,
         team_size: int = 2,
         walker: str = "humanoid",
-        walker_version: str = "2020",
+        walker_version: str = "2019",
         time_limit: float = constants.TRAINING_TIME_LIMIT,
         terminate_on_goal: bool = False,
         physics_timestep: float = constants.PHYSICS_TIMESTEP,
@@ -92,18 +125,19 @@ class FootballGame:
         spawner: Spawner = uniform_spawn,
         arena_frame: str = "heading",
     ):
-        if not isinstance(team_size, (int, np.integer)) or not 1 <= team_size <= 11:
-            raise ValueError(f"team_size must be an integer in [1, 11], got {team_size!r}")
-        if not time_limit > 0:
-            raise ValueError(f"time_limit must be positive seconds, got {time_limit!r}")
-        self.team_size = int(team_size)
+        team_size = validation.check_int("team_size", team_size, 1, 11)
+        physics_timestep, control_timestep = validation.check_timesteps(physics_timestep,
+                                                                        control_timestep)
+        time_limit = validation.check_time_limit(time_limit, control_timestep)
+        self.terminate_on_goal = validation.check_bool("terminate_on_goal", terminate_on_goal)
+        self.pitch_half_size = validation.check_pitch_half_size(pitch_half_size)
+        self.spawner = validation.check_callable("spawner", spawner, "spawner(game, rng)")
+        validation.check_choice("arena_frame", arena_frame, ARENA_FRAMES)
+        self.team_size = team_size
         self.scene = Scene(team_size, team_size, walker, walker_version, physics_timestep,
                            control_timestep)
-        self.time_limit = float(time_limit)
+        self.time_limit = time_limit
         self.max_steps = int(round(time_limit / control_timestep))
-        self.terminate_on_goal = terminate_on_goal
-        self.pitch_half_size = pitch_half_size
-        self.spawner = spawner
         self.contacts = ContactTracker(self.scene)
         self.observations = ObservationBuilder(self.scene, arena_frame=arena_frame)
         self.rewards = RewardChannels(self.scene)
@@ -122,7 +156,10 @@ class FootballGame:
         area = rng.uniform(constants.MIN_AREA_PER_PLAYER, constants.MAX_AREA_PER_PLAYER)
         return half_size_from_area(area * self.scene.num_players)
 
-    def reset(self, rng: np.random.Generator) -> None:
+    def reset(self, rng: np.random.Generator, placement: dict | None = None) -> None:
+        """New episode: pitch sampled, kick-off by the spawner, then ``placement``
+        (``check_placement``) overriding what the spawner sampled."""
+        placement = check_placement(placement, self.scene.num_players)
         self.rng = rng
         s = self.scene
         mujoco.mj_resetData(s.model, s.data)
@@ -132,6 +169,44 @@ class FootballGame:
         self.goals[:] = 0
         self.contacts.begin_step()
         self.kick_off()
+        if placement:
+            self.place(**placement)
+
+    def place(self, ball_pos: np.ndarray | None = None, player_pos: np.ndarray | None = None,
+              player_yaw: np.ndarray | None = None) -> None:
+        """Moves the ball (at rest) and players (upright, at rest) of the current kick-off.
+
+        ``ball_pos`` (2,) or (3,): the ball centre, as ``match_state()["ball_pos"]`` (a
+        height below resting on the ground is raised to it); an omitted height keeps the
+        spawner's. ``player_pos``
+        (n, 2) and ``player_yaw`` (n,): an omitted one keeps the spawner's. Positions must
+        lie inside the current arena (ball: inside the field); overlaps are not checked.
+        """
+        s = self.scene
+        p = s.pitch
+        if ball_pos is not None:
+            centre = np.append(ball_pos[:2], ball_pos[2] if len(ball_pos) == 3
+                               else s.ball_pos()[2])
+            inside = np.array([p.field_half_length, p.field_half_width]) - constants.BALL_RADIUS
+            if (np.abs(centre[:2]) >= inside).any():
+                raise ValueError(f"ball_pos {ball_pos.tolist()} must be inside the field "
+                                 f"(|x| < {inside[0]:.2f}, |y| < {inside[1]:.2f} m)")
+            # the ball body's origin is its bottom, one radius below the centre
+            s.place_ball((centre[0], centre[1], max(0.0, centre[2] - constants.BALL_RADIUS)))
+        if player_pos is not None or player_yaw is not None:
+            current = s.player_pos()[:, :2].copy()
+            xy = current if player_pos is None else player_pos
+            inside = np.array([p.half_length, p.half_width])
+            if (np.abs(xy) >= inside).any():
+                raise ValueError(f"player_pos must be inside the arena (|x| < {inside[0]:.2f}, "
+                                 f"|y| < {inside[1]:.2f} m), got {xy.tolist()}")
+            yaws = (np.array([s.walker_yaw(i) for i in range(s.num_players)])
+                    if player_yaw is None else player_yaw)
+            for i in range(s.num_players):
+                s.place_walker(i, float(xy[i, 0]), float(xy[i, 1]), float(yaws[i]))
+        mujoco.mj_forward(s.model, s.data)
+        self.contacts.begin_step()
+        self.contacts.reset()
 
     def kick_off(self) -> None:
         """Places everything with the spawner and forgets who touched the ball last."""
@@ -162,15 +237,17 @@ class FootballGame:
             if self.last_touch not in touched:
                 self.last_touch = int(touched[0])
         scorer = self.last_touch if goal else -1
-        channels = self.rewards.compute(goal, self.last_touch)
+        if goal:
+            self.goals[0 if goal > 0 else 1] += 1
+        terminated = bool(goal and self.terminate_on_goal)
+        truncated = bool(unstable or self.step_count >= self.max_steps)
+        final = self.goals if terminated or truncated else None
+        channels = self.rewards.compute(goal, self.last_touch, final)
         outcome = StepOutcome(
             goal=goal, scorer=scorer, channels=channels, touch=self.contacts.touch.copy(),
             fallen=self.contacts.fallen.copy(), unstable=bool(unstable),
-            terminated=bool(goal and self.terminate_on_goal),
-            truncated=bool(unstable or self.step_count >= self.max_steps),
+            terminated=terminated, truncated=truncated,
         )
-        if goal:
-            self.goals[0 if goal > 0 else 1] += 1
         if goal and not outcome.terminated and not outcome.truncated:
             self.kick_off()
         self.last_goal = goal

@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from football_env import constants
 from football_env.scene import Scene
+from football_env.validation import check_choice
 
 #: Egocentric arena points in dm_control's clockwise order, as seen by the home
 #: team (names are relative to a player facing the opponent goal).
@@ -77,8 +78,7 @@ class ObservationBuilder:
 
     def __init__(self, scene: Scene, include_others: bool = True, include_arena: bool = True,
                  arena_frame: str = "heading"):
-        if arena_frame not in ARENA_FRAMES:
-            raise ValueError(f"arena_frame must be one of {ARENA_FRAMES}, got {arena_frame!r}")
+        check_choice("arena_frame", arena_frame, ARENA_FRAMES)
         self.arena_frame = arena_frame
         self.scene = scene
         self.include_others = include_others

@@ -2,33 +2,66 @@
 
 Agents are ``home_0 .. home_{k-1}, away_0 .. away_{k-1}``. Each acts with 56
 desired joint positions in [-1, 1] every 30 ms (Section 2 "Observation and
-Actuation"); actions outside the bounds are clipped, NaN/inf or wrongly shaped
-actions raise ``ValueError``.
+Actuation"); actions outside the bounds are clipped; NaN/inf, wrongly shaped,
+complex, string, masked or bfloat16 actions raise ``ValueError`` before anything
+moves (``validation.check_action``).
 
-Per step, ``infos[agent]`` holds:
+``infos[agent]`` has the same keys with the same types at ``reset()`` and at every
+``step()`` (reset values in brackets), so vectorising libraries can build their info
+arrays from any step:
 
-* ``reward_channels``: every football reward channel by name (``rewards.CHANNELS``);
-* ``touched_ball``, ``fallen``: this agent's events this step;
-* ``touches``: agents that touched the ball this step; ``possession``: "home",
-  "away" or ``None`` (team of the last toucher since kick-off);
-* ``goal``: ``None`` or ``{"team": scoring team, "scorer": last toucher or None}``;
-* ``score``: (home goals, away goals) so far; ``physics_unstable``: ``True`` when
-  MuJoCo reported an instability, in which case the episode is truncated for all.
+=================== ============================ ===========================================
+key                 type                         meaning
+=================== ============================ ===========================================
+``score``           ndarray int64 (2,) [0, 0]    goals (home, away) so far
+``physics_unstable`` bool [False]                MuJoCo reported an instability this step;
+                                                 the episode is truncated for all
+``touched_ball``    bool [False]                 this agent touched the ball this step
+``fallen``          bool [False]                 this agent is fallen (paper's definition)
+``touches``         ndarray bool (n,) [False]    who touched the ball this step,
+                                                 ``possible_agents`` order
+``possession``      int [-1]                     team of the last toucher since kick-off:
+                                                 -1 none, 0 home, 1 away
+``goal_team``       int [-1]                     -1 no goal this step, 0 home scored,
+                                                 1 away scored
+``goal_scorer``     int [-1]                     index in ``possible_agents`` of the last
+                                                 toucher before the goal, -1 none
+``match_result``    int [0]                      0 until the episode's last step; then
+                                                 +1 / -1 / 0: this agent's team wins /
+                                                 loses / draws on the score at that moment
+``reward_channels`` dict[str, float] [zeros]     every channel of ``rewards.CHANNELS``
+=================== ============================ ===========================================
+
+Team codes are 0 = home, 1 = away everywhere. ``score`` and ``touches`` are read-only
+arrays shared by the agents of one step. The episode's last step is the one whose
+termination or truncation is True: a time-limit truncation, a goal with
+``terminate_on_goal`` (the scorers win) or a physics blow-up (``physics_unstable``; the
+result is still the score at that moment: drop such episodes if you want only clean
+ones). The env reward stays the game reward (+1 your team scores, -1 it concedes);
+``match_result`` is also the ``match_result`` reward channel (paper Section 3,
+"Football task"). The same table is in ``docs/observations.md``.
 """
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from football_env import constants
-from football_env.game import FootballGame, uniform_spawn
+from football_env import constants, validation
+from football_env.game import PLACEMENT_KEYS, FootballGame, uniform_spawn
 from football_env.render import MatchRenderer
+from football_env.rewards import CHANNELS
 from football_env.validation import check_action
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 def agent_names(team_size: int) -> list[str]:
@@ -41,8 +74,11 @@ class FootballParallelEnv(ParallelEnv):
     Args:
       team_size: players per team, 1 to 11 (default 2).
       walker: "humanoid" (default) or "boxhead" (the paper's simple embodiment).
-      walker_version: "2020" (default: V2020 gains and force limits) or "2019".
-      time_limit: seconds per episode (default 45 as in training; 90 to evaluate).
+      walker_version: "2019" (default: dm_control soccer's CMU humanoid, the paper's
+        1.5 m body) or "2020" (MoCapAct / CoMic's rescaled V2020 model: V2020 gains and
+        force limits, an actuator filter observed as ``actuator_activation``).
+      time_limit: seconds per episode (default 45 as in training; 90 to evaluate), at
+        least one control step.
       terminate_on_goal: end the episode at the first goal (default: play continues).
       physics_timestep: seconds (default 0.005). control_timestep: seconds (default 0.03).
       flatten_observations: observations as one float32 ``Box`` per agent instead
@@ -55,6 +91,9 @@ class FootballParallelEnv(ParallelEnv):
         "dm_control" (dm_control's projection ``xy @ xmat[:2, :2]``).
       render_mode: None, "rgb_array" or "human".
       render_width, render_height: frame size in pixels.
+
+    Every keyword is validated here, the error naming it and its accepted range.
+    ``reset(seed, options)`` accepts a placement (``options``, see ``reset``).
     """
 
     metadata = {
@@ -68,7 +107,7 @@ class FootballParallelEnv(ParallelEnv):
         self,
         team_size: int = 2,
         walker: str = "humanoid",
-        walker_version: str = "2020",
+        walker_version: str = "2019",
         time_limit: float = constants.TRAINING_TIME_LIMIT,
         terminate_on_goal: bool = False,
         physics_timestep: float = constants.PHYSICS_TIMESTEP,
@@ -82,6 +121,9 @@ class FootballParallelEnv(ParallelEnv):
         render_height: int = 480,
     ):
         self._kwargs = {k: v for k, v in locals().items() if k != "self"}
+        validation.check_bool("flatten_observations", flatten_observations)
+        validation.check_render(render_mode, self.metadata["render_modes"], render_width,
+                                render_height)
         view_keys = ("flatten_observations", "render_mode", "render_width", "render_height")
         self.game = FootballGame(**{k: v for k, v in self._kwargs.items() if k not in view_keys})
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / control_timestep)))
@@ -102,7 +144,15 @@ class FootballParallelEnv(ParallelEnv):
             self._agent_obs_space = self._dict_space
         self._agent_action_space = spaces.Box(-1.0, 1.0, (self._num_actuators,), np.float32)
         state_size = len(self._state_vector())
-        self.state_space = spaces.Box(-np.inf, np.inf, (state_size,), np.float64)
+        self.state_space = spaces.Box(-np.inf, np.inf, (state_size,), np.float32)
+        self._has_reset = False
+        n = len(self.possible_agents)
+        self._reset_info = {
+            "score": _frozen(np.zeros(2, dtype=np.int64)), "physics_unstable": False,
+            "touched_ball": False, "fallen": False,
+            "touches": _frozen(np.zeros(n, dtype=bool)), "possession": -1, "goal_team": -1,
+            "goal_scorer": -1, "match_result": 0,
+        }
 
     # ----------------------------------------------------------------- spaces
     @functools.cache  # noqa: B019 - one entry per agent, as PettingZoo advises
@@ -121,16 +171,37 @@ class FootballParallelEnv(ParallelEnv):
 
     # ------------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None):
+        """Starts an episode. ``options`` places the kick-off (any subset; given entries
+        replace what the spawner sampled; world metres / radians, home attacks +x):
+
+        * ``ball_pos``: (x, y) or (x, y, z) of the ball centre (as ``match_state()``), at
+          rest, inside the field;
+        * ``player_pos``: (n, 2) root positions in ``possible_agents`` order, upright and
+          at rest, inside the arena (overlaps are not checked);
+        * ``player_yaw``: (n,) headings (0 faces +x).
+
+        Restarts after goals use the spawner again.
+        """
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict with keys among {list(PLACEMENT_KEYS)} "
+                            f"or None, got {type(options).__name__}")
         if seed is not None:
             self._rng = np.random.default_rng(seed)
-        self.game.reset(self._rng)
+        self.game.reset(self._rng, dict(options) if options else None)
         self.agents = list(self.possible_agents)
-        infos = {a: self._info_base() for a in self.agents}
+        self._has_reset = True
+        zeros = dict.fromkeys(CHANNELS, 0.0)
+        infos = {a: {**self._reset_info, "reward_channels": dict(zeros)} for a in self.agents}
         return self._observations(), infos
 
     def step(self, actions: dict[str, Any]):
-        if not self.agents:  # before the first reset, or the episode ended
+        if not self.agents:
+            if not self._has_reset:
+                raise RuntimeError("step() called before reset(); call reset() first")
             raise RuntimeError("step() called after the episode ended; call reset() first")
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict {{agent: action}} for agents "
+                            f"{self.agents}, got {type(actions).__name__}")
         unknown = set(actions) - set(self.possible_agents)
         if unknown:
             raise ValueError(f"actions for unknown agents {sorted(unknown)}; "
@@ -140,45 +211,36 @@ class FootballParallelEnv(ParallelEnv):
             raise ValueError(f"missing actions for agents {missing}")
         joint = np.stack([check_action(a, actions[a], self._num_actuators) for a in self.agents])
         outcome = self.game.step(joint)
-        game_reward = outcome.channels["scoring"] + outcome.channels["conceding"]
-        rewards = {a: float(game_reward[i]) for i, a in enumerate(self.agents)}
-        terminations = {a: outcome.terminated for a in self.agents}
-        truncations = {a: outcome.truncated for a in self.agents}
-        touches = [a for i, a in enumerate(self.agents) if outcome.touch[i]]
+        channels = outcome.channels
+        game_reward = (channels["scoring"] + channels["conceding"]).tolist()
+        agents = self.agents
+        rewards = dict(zip(agents, game_reward))
+        terminations = dict.fromkeys(agents, outcome.terminated)
+        truncations = dict.fromkeys(agents, outcome.truncated)
         # after a goal the kick-off has cleared the last touch: report the scorer's team
-        possession = self._team_of(outcome.scorer if outcome.goal else self.game.last_touch)
-        goal = None
-        if outcome.goal:
-            goal = {"team": "home" if outcome.goal > 0 else "away",
-                    "scorer": self.agents[outcome.scorer] if outcome.scorer >= 0 else None}
-        infos = {}
-        for i, a in enumerate(self.agents):
-            info = self._info_base()
-            info.update(
-                reward_channels={k: float(v[i]) for k, v in outcome.channels.items()},
-                touched_ball=bool(outcome.touch[i]),
-                fallen=bool(outcome.fallen[i]),
-                touches=touches,
-                possession=possession,
-                goal=goal,
-                physics_unstable=outcome.unstable,
-            )
-            infos[a] = info
+        possessor = outcome.scorer if outcome.goal else self.game.last_touch
+        common = {
+            "score": _frozen(self.game.goals.copy()),
+            "physics_unstable": outcome.unstable,
+            "touches": _frozen(outcome.touch),
+            "possession": -1 if possessor < 0 else int(self.game.scene.player_team[possessor]),
+            "goal_team": {0: -1, 1: 0, -1: 1}[outcome.goal],
+            "goal_scorer": int(outcome.scorer),
+        }
+        names = list(channels)
+        per_agent = np.stack([channels[k] for k in names], axis=1).tolist()
+        touched, fallen = outcome.touch.tolist(), outcome.fallen.tolist()
+        results = channels["match_result"].astype(np.int64).tolist()
+        infos = {a: {**common, "touched_ball": touched[i], "fallen": fallen[i],
+                     "match_result": results[i],
+                     "reward_channels": dict(zip(names, per_agent[i]))}
+                 for i, a in enumerate(agents)}
         observations = self._observations()
         if outcome.terminated or outcome.truncated:
             self.agents = []
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terminations, truncations, infos
-
-    def _team_of(self, index: int) -> str | None:
-        if index < 0:
-            return None
-        return "home" if index < self.game.team_size else "away"
-
-    def _info_base(self) -> dict[str, Any]:
-        return {"score": (int(self.game.goals[0]), int(self.game.goals[1])),
-                "physics_unstable": False}
 
     def _observations(self) -> dict[str, Any]:
         batch = self.game.observe()
@@ -193,10 +255,12 @@ class FootballParallelEnv(ParallelEnv):
     def _state_vector(self) -> np.ndarray:
         d = self.game.scene.data
         p = self.game.pitch
-        return np.concatenate([d.qpos, d.qvel, d.act, [p.half_length, p.half_width]])
+        return np.concatenate([d.qpos, d.qvel, d.act, [p.half_length, p.half_width]]
+                              ).astype(np.float32)
 
     def state(self) -> np.ndarray:
-        """Global state: qpos, qvel, actuator activations, arena half extents."""
+        """Global state, float32 like the observations: qpos, qvel, actuator activations,
+        arena half extents."""
         return self._state_vector()
 
     def pitch(self) -> dict[str, float]:
@@ -255,6 +319,7 @@ class FootballParallelEnv(ParallelEnv):
             "rng": self._rng.bit_generator.state,
             "game_rng": self.game.rng.bit_generator.state,
             "agents": list(self.agents),
+            "has_reset": self._has_reset,
             "physics": (d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.ctrl.copy(),
                         d.qacc_warmstart.copy(), d.time),
             "pitch": (self.game.pitch.half_length, self.game.pitch.half_width),
@@ -273,6 +338,7 @@ class FootballParallelEnv(ParallelEnv):
         self.game.rng = np.random.default_rng()
         self.game.rng.bit_generator.state = state["game_rng"]
         self.agents = state["agents"]
+        self._has_reset = state.get("has_reset", bool(self.agents))
         self.game.scene.set_pitch(*state["pitch"])
         d = self.game.scene.data
         qpos, qvel, act, ctrl, warmstart, d.time = state["physics"]

@@ -20,6 +20,9 @@ Definitions follow dm_control's soccer statistics observables where they exist
 * ``vel_ball_to_teammate_after_kick`` (ablation): while the player is the last to
   have touched the ball, the ball velocity projected on the unit vector from the
   ball to the player's nearest teammate (m/s); 0 otherwise or without teammates.
+* ``match_result``: on the episode's last step +1 / -1 / 0 when the player's team wins /
+  loses / draws on the score at that moment, else 0 (Section 3 "Football task": the game
+  reward includes the match result on the terminal state; the league's payoffs use it).
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ CHANNELS = (
     "velocity_player_to_ball",
     "territory",
     "vel_ball_to_teammate_after_kick",
+    "match_result",
 )
 #: Grid resolution (points per axis) of the ``territory`` channel.
 TERRITORY_GRID = 16
@@ -85,12 +89,14 @@ class RewardChannels:
             self._pitch_cache = (s.pitch, grid, s.goal_centres()[1 - s.player_team])
         return self._pitch_cache[1], self._pitch_cache[2]
 
-    def compute(self, goal: int, last_touch: int) -> dict[str, np.ndarray]:
+    def compute(self, goal: int, last_touch: int,
+                final_score: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Channels as {name: (n,)} for a step whose goal flag is ``goal``.
 
         Args:
           goal: +1 home scored this step, -1 away scored, 0 no goal.
           last_touch: index of the player who last touched the ball, or -1.
+          final_score: (home, away) goals when this step ends the episode, else None.
         """
         s, d = self.scene, self.scene.data
         team = s.player_team
@@ -121,4 +127,10 @@ class RewardChannels:
             "velocity_player_to_ball": to_ball,
             "territory": share[team],
             "vel_ball_to_teammate_after_kick": after_kick,
+            "match_result": (self.match_result(final_score) if final_score is not None
+                             else np.zeros(len(team))),
         }
+
+    def match_result(self, score: np.ndarray) -> np.ndarray:
+        """(n,) +1 / -1 / 0: each player's team wins / loses / draws on ``score`` (home, away)."""
+        return float(np.sign(score[0] - score[1])) * self._team_sign.astype(float)

@@ -5,7 +5,8 @@ with ``field_box=True``, ``regulation_soccer_ball``, soccer ``Humanoid`` /
 ``BoxHead``, ``MultiturnTask``, which also adds dm_control's egocentric
 sensors) and compiled once. Everything per episode (pitch size, wall, field-box
 and goal placement, initial poses) is written into ``model`` / ``data`` in
-place: a reset never recompiles (see ``../shared/DESIGN.md``, "Speed").
+place: a reset never recompiles (compiling takes seconds, a reset in place
+well under a millisecond).
 
 The hot path only touches the raw ``mujoco.MjModel`` / ``mujoco.MjData`` and
 the index arrays computed here.
@@ -25,7 +26,8 @@ from dm_control.locomotion.soccer import pitch as dm_pitch
 from dm_control.locomotion.soccer import team as dm_team
 
 from football_env import constants
-from football_env.walkers import make_walker
+from football_env.validation import check_choice, check_pitch_half_size, check_timesteps
+from football_env.walkers import WALKER_KINDS, WALKER_VERSIONS, make_walker
 
 # Bodies whose ground contact does not count as a fall: the tibia and below
 # (appendix "Behavior Statistics": fallen = a body part above the tibia touches
@@ -106,12 +108,16 @@ class Scene:
         num_home: int,
         num_away: int,
         walker: str = "humanoid",
-        walker_version: str = "2020",
+        walker_version: str = "2019",
         physics_timestep: float = constants.PHYSICS_TIMESTEP,
         control_timestep: float = constants.CONTROL_TIMESTEP,
     ):
         if num_home < 0 or num_away < 0 or num_home + num_away < 1:
             raise ValueError(f"need at least one player, got {num_home} home, {num_away} away")
+        check_choice("walker", walker, WALKER_KINDS)
+        if walker == "humanoid":
+            check_choice("walker_version", walker_version, WALKER_VERSIONS)
+        physics_timestep, control_timestep = check_timesteps(physics_timestep, control_timestep)
         self.num_home, self.num_away = num_home, num_away
         self.num_players = num_home + num_away
         self.walker_kind = walker
@@ -145,11 +151,6 @@ class Scene:
         self.physics_timestep = physics_timestep
         self.control_timestep = control_timestep
         self.n_substeps = int(round(control_timestep / physics_timestep))
-        if self.n_substeps < 1 or abs(self.n_substeps * physics_timestep - control_timestep) > 1e-9:
-            raise ValueError(
-                f"control_timestep ({control_timestep}) must be a positive multiple of "
-                f"physics_timestep ({physics_timestep})"
-            )
         self._index(physics, arena, ball, walkers, wall_bodies, box_bodies)
         self.pitch = PitchGeometry(*constants.BUILD_HALF_SIZE)
 
@@ -291,11 +292,8 @@ class Scene:
         ground, the perimeter and hoarding visuals and the lights, without
         recompiling.
         """
-        depth, half_goal, _ = constants.GOAL_SIZE
-        if not (half_length > 2 * depth + 1 and half_width > half_goal + 2 * depth):
-            raise ValueError(f"pitch half size ({half_length}, {half_width}) is too small")
+        size = check_pitch_half_size((half_length, half_width), allow_none=False)
         m = self.model
-        size = (float(half_length), float(half_width))
         geometry = PitchGeometry(*size)
         for body, (pos, _) in zip(self.wall_body, dm_pitch._wall_pos_xyaxes(size)):
             m.body_pos[body] = pos
@@ -386,6 +384,17 @@ class Scene:
             d.qpos[self.steer_qpos[i]] = -yaw - np.pi / 2
         if self.actuator_act is not None:
             d.act[self.actuator_act[i]] = 0.0
+
+    def walker_yaw(self, i: int) -> float:
+        """Heading (rad) that ``place_walker`` gave walker ``i`` (inverse of its yaw)."""
+        adr = self.root_qpos[i]
+        if not self.free_root:
+            return float(-self.data.qpos[self.steer_qpos[i]] - np.pi / 2)
+        inverse = np.empty(4)
+        mujoco.mju_negQuat(inverse, self.upright_quat)
+        turn = np.empty(4)
+        mujoco.mju_mulQuat(turn, self.data.qpos[adr + 3:adr + 7], inverse)
+        return float(2.0 * np.arctan2(turn[3], turn[0]))
 
     def place_ball(self, pos, vel=(0.0, 0.0, 0.0)) -> None:
         d = self.data

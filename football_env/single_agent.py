@@ -16,6 +16,7 @@ import numpy as np
 
 from football_env.parallel_env import FootballParallelEnv
 from football_env.scenarios import with_scenario
+from football_env.validation import check_action
 
 Policy = Callable[[Any], np.ndarray]
 
@@ -40,8 +41,10 @@ class FootballSingleAgentEnv(gym.Env):
       scenario: "football" (default) or "probe" (``football_env.scenarios``).
       **env_kwargs: passed to ``FootballParallelEnv`` (team_size, walker, time_limit, ...).
 
-    Reward: the game reward (+1 your team scores, -1 it concedes); ``info`` holds
-    this agent's ``reward_channels`` and the match events (see ``FootballParallelEnv``).
+    Reward: the game reward (+1 your team scores, -1 it concedes); ``info`` is this
+    agent's info of the parallel env (the table in ``football_env.parallel_env``), the
+    same keys and types at reset and every step. ``reset(options=...)`` places the
+    kick-off as ``FootballParallelEnv.reset``.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"],
@@ -86,6 +89,11 @@ class FootballSingleAgentEnv(gym.Env):
         return observations[self.agent], infos[self.agent]
 
     def step(self, action):
+        if not self.football.agents:  # the same errors as the parallel env, before any policy
+            self.football.step({})
+        # validated before the other players' policies draw from their generator, so a
+        # rejected action leaves the env exactly as it was
+        action = check_action(self.agent, action, self.action_space.shape[0])
         actions = {a: self._policies[a](self._others_obs[a]) for a in self.others}
         actions[self.agent] = action
         observations, rewards, terminations, truncations, infos = self.football.step(actions)

@@ -1,20 +1,172 @@
-"""Checks on user input shared by every environment of the suite."""
+"""Checks on user input shared by every environment of the suite (football and drills).
+
+Constructor keywords are checked up front, each error naming the keyword, the value
+and the accepted range; actions are checked on every step (``check_action``) before
+anything in the env moves, so a rejected action leaves the env as it was.
+"""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Sequence
+from numbers import Integral, Real
+from typing import Any
+
 import numpy as np
 
+from football_env import constants
 
-def check_action(agent: str, action, size: int) -> np.ndarray:
+#: Largest arena half extent (m) accepted: twice a regulation pitch's half length (52.5 m).
+MAX_PITCH_HALF_SIZE = 105.0
+#: Largest render frame side (pixels).
+MAX_RENDER_SIZE = 8192
+#: dtype kinds accepted for actions: bool, signed and unsigned integers, floats.
+_NUMERIC_KINDS = "biuf"
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, Real) and not isinstance(value, (bool, np.bool_))
+
+
+def check_bool(name: str, value: Any) -> bool:
+    """A flag: ``True`` or ``False`` (NumPy bools too), nothing else."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def check_int(name: str, value: Any, low: int, high: int) -> int:
+    """An integer (not a bool) in ``[low, high]``."""
+    if not isinstance(value, Integral) or isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+    return int(value)
+
+
+def check_number(name: str, value: Any, unit: str = "seconds", minimum: float = 0.0,
+                 strict: bool = True) -> float:
+    """A finite real number (not a bool) above ``minimum`` (``>=`` when not ``strict``)."""
+    accepted = f"a finite number of {unit} {'>' if strict else '>='} {minimum}"
+    if not _is_real(value):
+        raise TypeError(f"{name} must be {accepted}, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or (value <= minimum if strict else value < minimum):
+        raise ValueError(f"{name} must be {accepted}, got {value!r}")
+    return value
+
+
+def check_timesteps(physics_timestep: Any, control_timestep: Any) -> tuple[float, float]:
+    """Both positive and finite, ``control_timestep`` a whole multiple of ``physics_timestep``."""
+    physics = check_number("physics_timestep", physics_timestep)
+    control = check_number("control_timestep", control_timestep)
+    substeps = round(control / physics)
+    if substeps < 1 or abs(substeps * physics - control) > 1e-9:
+        raise ValueError(
+            f"physics_timestep ({physics} s) must divide control_timestep ({control} s) "
+            f"a whole number of times"
+        )
+    return physics, control
+
+
+def check_time_limit(time_limit: Any, control_timestep: float) -> float:
+    """Episode length: finite seconds, at least one control step."""
+    if not _is_real(time_limit):
+        raise TypeError(f"time_limit must be a finite number of seconds >= one control step "
+                        f"({control_timestep} s), got {time_limit!r}")
+    value = float(time_limit)
+    if not math.isfinite(value) or value < control_timestep - 1e-9:
+        raise ValueError(f"time_limit must be a finite number of seconds >= one control step "
+                         f"({control_timestep} s), got {time_limit!r}")
+    return value
+
+
+def pitch_limits() -> tuple[tuple[float, float], float]:
+    """(minimum half length, minimum half width) and the maximum half extent, metres.
+
+    The minimum leaves a field of at least 2 m around the goal mouth (``Scene.set_pitch``).
+    """
+    depth, half_goal, _ = constants.GOAL_SIZE
+    return (2 * depth + 1.0, half_goal + 2 * depth + 1.0), MAX_PITCH_HALF_SIZE
+
+
+def check_pitch_half_size(value: Any, allow_none: bool = True) -> tuple[float, float] | None:
+    """Arena half extents ``(length, width)`` in metres, within ``pitch_limits()``."""
+    if value is None and allow_none:
+        return None
+    (min_length, min_width), largest = pitch_limits()
+    accepted = (f"(half_length, half_width) in metres, half_length in [{min_length:.2f}, "
+                f"{largest}], half_width in [{min_width:.2f}, {largest}]")
+    try:
+        length, width = value
+    except (TypeError, ValueError):
+        raise ValueError(f"pitch_half_size must be {accepted}, got {value!r}") from None
+    if not (_is_real(length) and _is_real(width)):
+        raise TypeError(f"pitch_half_size must be {accepted}, got {value!r}")
+    length, width = float(length), float(width)
+    if not (min_length <= length <= largest and min_width <= width <= largest):
+        raise ValueError(f"pitch_half_size must be {accepted}, got {value!r}")
+    return length, width
+
+
+def check_choice(name: str, value: Any, choices: Sequence[Any]) -> Any:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
+    return value
+
+
+def check_callable(name: str, value: Any, signature: str) -> Callable:
+    if not callable(value):
+        raise TypeError(f"{name} must be a callable {signature}, got {value!r}")
+    return value
+
+
+def check_render(render_mode: Any, modes: Sequence[str], width: Any, height: Any) -> None:
+    """``render_mode`` None or one of ``modes``; frame sides integers in [1, MAX_RENDER_SIZE]."""
+    if render_mode is not None:
+        check_choice("render_mode", render_mode, [*modes, None])
+    check_int("render_width", width, 1, MAX_RENDER_SIZE)
+    check_int("render_height", height, 1, MAX_RENDER_SIZE)
+
+
+def _dtype_problem(action: Any) -> str | None:
+    """Why ``action``'s element type is not accepted, or None."""
+    if isinstance(action, np.ma.MaskedArray):
+        return "a masked array (np.ma): pass plain values, masked entries have no action"
+    dtype = getattr(action, "dtype", None)
+    if dtype is None:
+        return None
+    if "bfloat16" in str(dtype):
+        return f"of dtype {dtype}: convert it to float32 first (bfloat16 is not a NumPy float)"
+    kind = getattr(dtype, "kind", None)
+    if kind is not None and kind not in _NUMERIC_KINDS:
+        return f"of dtype {dtype}: expected real numbers (float or int)"
+    return None
+
+
+def check_action(agent: str, action: Any, size: int) -> np.ndarray:
     """Returns ``action`` as a float64 (size,) array clipped to [-1, 1] (the documented
     treatment of out-of-range actions), or raises a ``ValueError`` naming the problem.
+
+    Accepted: real numbers (NumPy arrays of bool / int / float, lists, CPU tensors of a
+    NumPy-convertible float type). Rejected: complex, strings and objects, masked
+    arrays, bfloat16 (whose conversion would silently round), NaN / inf, wrong shapes.
     """
-    try:
-        array = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"action for {agent!r} must be numeric, got {action!r}") from error
-    if array.shape != (size,):
-        raise ValueError(f"action for {agent!r} must have shape ({size},), got {array.shape}")
+    if type(action) is not np.ndarray or action.dtype.kind not in _NUMERIC_KINDS:
+        problem = _dtype_problem(action)
+        if problem is not None:
+            raise ValueError(f"action for {agent!r} is {problem}")
+        try:
+            action = np.asarray(action)
+        except (TypeError, ValueError, RuntimeError) as error:
+            raise ValueError(f"action for {agent!r} must be {size} real numbers, "
+                             f"got {action!r}") from error
+        if action.dtype.kind not in _NUMERIC_KINDS:
+            raise ValueError(f"action for {agent!r} must be numeric (real numbers), got "
+                             f"dtype {action.dtype}: {action!r}")
+    if action.shape != (size,):
+        raise ValueError(f"action for {agent!r} must have shape ({size},), got {action.shape}")
+    array = action.astype(np.float64)
     if not np.isfinite(array).all():
         raise ValueError(f"action for {agent!r} contains NaN or inf: {array}")
-    return np.clip(array, -1.0, 1.0)
+    return np.clip(array, -1.0, 1.0, out=array)

@@ -14,13 +14,18 @@ def place(env, player=(0.0, 0.0, 0.0), ball=None, ball_vel=(0.0, 0.0, 0.0)) -> N
     s.place_walker(0, *player)
     if ball is not None:
         s.place_ball((ball[0], ball[1], 0.0), ball_vel)
+    s.data.qacc_warmstart[:] = 0.0  # as after a reset, so a placed state always evolves alike
     mujoco.mj_forward(s.model, s.data)
 
 
+#: Control steps ``throw_at_feet`` takes to reach the foot (the contact step is this one).
+THROW_STEPS = 5
+
+
 def throw_at_feet(env) -> None:
-    """Player at the origin facing +x, ball rolled into its left foot: one contact step
-    (the 4th step) with zero actions."""
-    place(env, (0.0, 0.0, 0.0), ball=(0.5, 0.3), ball_vel=(-4.0, 0.0, 0.0))
+    """Player at the origin facing +x, ball rolled sideways into its left foot: one
+    contact step (step ``THROW_STEPS``) with zero actions (the default 2019 body)."""
+    place(env, (0.0, 0.0, 0.0), ball=(0.0, 0.9), ball_vel=(0.0, -4.0, 0.0))
 
 
 def run(env, steps: int, action=ZERO):

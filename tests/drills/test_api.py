@@ -100,7 +100,7 @@ def test_bad_actions_raise_and_out_of_range_is_clipped(shoot):
 
 def test_config_keywords_are_validated():
     assert drills.FollowEnv(time_limit=1.5).max_steps == 50
-    with pytest.raises(TypeError, match="no field"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'target_sped'"):
         gym.make("HumanoidFollow-v0", target_sped=(0.0, 1.0))
     with pytest.raises(ValueError, match="target_speed"):
         drills.FollowEnv(target_speed=(2.0, 1.0))
@@ -173,3 +173,58 @@ def test_rgb_render_shows_the_target():
     assert changed.sum() > 20
     red = frame[changed].astype(int)
     assert np.mean(red[:, 0] - red[:, 2]) > 30  # the target marker is red
+
+
+def test_reset_info_carries_every_step_key_with_the_same_types(drill_id):
+    env = make(drill_id)
+    _, reset_info = env.reset(seed=0)
+    _, _, _, _, step_info = env.step(ZERO)
+    assert list(reset_info) == list(step_info)
+    for key, value in step_info.items():
+        assert type(reset_info[key]) is type(value), key
+        if isinstance(value, np.ndarray):
+            assert (reset_info[key].dtype, reset_info[key].shape) == (value.dtype, value.shape)
+    assert list(reset_info["reward_channels"]) == list(step_info["reward_channels"])
+    assert set(reset_info["reward_channels"].values()) == {0.0}
+    assert reset_info["fitness"] == 0.0 and reset_info["touched_ball"] is False
+
+
+def test_unknown_keywords_raise_pythons_own_type_error(drill_id):
+    """TorchRL's ``GymEnv`` probes ``frameskip=1`` and retries without it only on
+    Python's standard wording."""
+    with pytest.raises(TypeError, match=r"__init__\(\) got an unexpected keyword argument "
+                                        r"'frameskip'"):
+        gym.make(drill_id, frameskip=1)
+
+
+def test_step_before_the_first_reset_says_so(follow):
+    with pytest.raises(RuntimeError, match="before reset"):
+        drills.FollowEnv(time_limit=0.3).step(ZERO)
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"time_limit": float("inf")}, ValueError, "time_limit must be a finite number"),
+    ({"time_limit": "8"}, TypeError, "time_limit"),
+    ({"physics_timestep": 0.0}, ValueError, "physics_timestep"),
+    ({"pitch_half_size": (1.0, 1.0)}, ValueError, r"pitch_half_size must be \(half_length"),
+    ({"render_width": -1}, ValueError, r"render_width must be an integer in \[1, 8192\]"),
+    ({"walker_version": "2021"}, ValueError, "walker_version must be one of"),
+    ({"field_margin": float("nan")}, ValueError, "field_margin must be a finite number of metres"),
+])
+def test_drill_keywords_use_the_shared_validation(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        drills.DribbleEnv(**kwargs)
+
+
+def test_importing_football_env_alone_registers_the_drills():
+    import subprocess
+    import sys
+
+    code = ("import sys, gymnasium, football_env\n"
+            "ids = [i for i in football_env.ENV_IDS if i in gymnasium.registry]\n"
+            "assert 'drills' not in sys.modules, 'drills imported eagerly'\n"
+            "print(len(ids))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == str(1 + len(drills.DRILLS))

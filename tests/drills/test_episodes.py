@@ -8,20 +8,20 @@ import pytest
 import drills
 from drills.kick_to_target import sample_target
 from drills.moving_target import sample_path
-from tests.drills.helpers import ZERO, place, run, throw_at_feet
+from tests.drills.helpers import THROW_STEPS, ZERO, place, run, throw_at_feet
 
 
 def test_throw_gives_one_contact_step(shoot):
     shoot.reset(seed=0)
     throw_at_feet(shoot)
     touched = [shoot.step(ZERO)[4]["touched_ball"] for _ in range(8)]
-    assert touched == [False, False, False, True, False, False, False, False]
+    assert touched == [step == THROW_STEPS for step in range(1, 9)]
 
 
 def test_shoot_contacts_within_budget_continue(shoot):
     shoot.reset(seed=0)
     throw_at_feet(shoot)
-    _, _, terminated, _, info = run(shoot, 4)
+    _, _, terminated, _, info = run(shoot, THROW_STEPS)
     assert info["touches"] == 1 and not terminated
     assert shoot._observe()["touches_left"][0] == 2
 
@@ -30,8 +30,8 @@ def test_shoot_contact_beyond_budget_ends_episode(shoot):
     shoot.reset(seed=0)
     shoot.touches = 3  # budget spent, the ball (rolling at the player) is still live
     throw_at_feet(shoot)
-    steps = [shoot.step(ZERO) for _ in range(4)]
-    assert [s[2] for s in steps] == [False, False, False, True]
+    steps = [shoot.step(ZERO) for _ in range(THROW_STEPS)]
+    assert [s[2] for s in steps] == [False] * (THROW_STEPS - 1) + [True]
     assert steps[-1][4]["touches"] == 4 and steps[-1][4]["fitness"] == 0.0
     with pytest.raises(RuntimeError, match="reset"):
         shoot.step(ZERO)
@@ -75,14 +75,15 @@ def test_kick_window_and_settle_time():
 def test_kick_touch_inside_window_is_allowed_after_it_terminates():
     env = drills.KickToTargetEnv(window=(0.3, 0.3), settle_time=3.0)
     env.reset(seed=1)
-    throw_at_feet(env)  # contact on step 4, inside the 10-step window
-    _, _, terminated, _, info = run(env, 5)
-    assert info["touched_ball"] is False and not terminated and env.step_count == 5
-    run(env, 8)
+    throw_at_feet(env)  # contact on step THROW_STEPS, inside the 10-step window
+    _, _, terminated, _, info = run(env, THROW_STEPS + 1)
+    assert info["touched_ball"] is False and not terminated
+    env.scene.place_ball((6.0, 6.0, 0.0))  # out of reach until the next throw
+    run(env, 13 - env.step_count)
     assert env.step_count == 13 and not env.window_open
     throw_at_feet(env)
-    steps = [env.step(ZERO) for _ in range(4)]
-    assert [s[2] for s in steps] == [False, False, False, True]
+    steps = [env.step(ZERO) for _ in range(THROW_STEPS)]
+    assert [s[2] for s in steps] == [False] * (THROW_STEPS - 1) + [True]
 
 
 def test_kick_window_is_drawn_in_range():

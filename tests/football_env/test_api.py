@@ -78,11 +78,8 @@ def test_reward_channels_and_events_in_infos():
     channels = infos["home_0"]["reward_channels"]
     assert set(channels) == {"scoring", "conceding", "closest_velocity_to_ball",
                              "velocity_ball_to_goal", "velocity_player_to_ball", "territory",
-                             "vel_ball_to_teammate_after_kick"}
+                             "vel_ball_to_teammate_after_kick", "match_result"}
     assert rewards["home_0"] == channels["scoring"] + channels["conceding"]
-    for key in ("touched_ball", "fallen", "touches", "possession", "goal", "score",
-                "physics_unstable"):
-        assert key in infos["away_1"]
     # territory of the two teams sums to one
     total = infos["home_0"]["reward_channels"]["territory"] + infos["away_0"]["reward_channels"][
         "territory"]

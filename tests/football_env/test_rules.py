@@ -13,7 +13,7 @@ FIELD_Y = PITCH[1] - 2 * constants.GOAL_SIZE[0]
 def _play_until_goal(env, steps=60):
     for _ in range(steps):
         _, rewards, terms, truncs, infos = env.step(still(env))
-        if infos["home_0"]["goal"] is not None:
+        if infos["home_0"]["goal_team"] >= 0:
             return rewards, terms, infos
     raise AssertionError("no goal")
 
@@ -26,12 +26,13 @@ def test_ball_across_goal_line_scores_for_the_right_team_and_restarts(direction,
     rewards, terms, infos = _play_until_goal(env)
     sign = 1.0 if scorer == "home" else -1.0
     assert rewards == {"home_0": sign, "home_1": sign, "away_0": -sign, "away_1": -sign}
-    assert infos["home_0"]["goal"] == {"team": scorer, "scorer": None}
+    assert infos["home_0"]["goal_team"] == (0 if scorer == "home" else 1)
+    assert infos["home_0"]["goal_scorer"] == -1  # nobody touched the ball
     assert infos["away_0"]["reward_channels"]["scoring" if scorer == "away" else "conceding"] != 0
     assert not any(terms.values()) and env.agents  # play continues
     # restart: the kick-off placed the ball back where the spawner puts it, at rest
     np.testing.assert_allclose(env.match_state()["ball_pos"][:2], ball[:2], atol=1e-6)
-    assert infos["home_0"]["score"] == ((1, 0) if scorer == "home" else (0, 1))
+    assert infos["home_0"]["score"].tolist() == ([1, 0] if scorer == "home" else [0, 1])
     assert env.match_state()["last_touch"] == -1
 
 
@@ -62,7 +63,7 @@ def test_ball_bounces_off_the_goal_line_beside_the_goal():
     xs = []
     for _ in range(40):
         _, _, _, _, infos = env.step(still(env))
-        assert infos["home_0"]["goal"] is None
+        assert infos["home_0"]["goal_team"] == -1
         xs.append(env.match_state()["ball_pos"][0])
     assert max(xs) < FIELD_X and xs[-1] < max(xs) - 0.2
 
@@ -100,10 +101,10 @@ def test_touches_set_possession():
     players = [(3.0, 0.0, 0.0), (-8.0, -9.0, 0.0), (-3.0, -9.0, 0.0), (2.0, -9.0, 0.0)]
     env = placed_env((0.0, 0.0, 0.2), ball_vel=(5.0, 0.0, 0.0), players=players)
     env.reset(seed=0)
-    seen = []
+    seen = np.zeros(4, dtype=bool)
     for _ in range(30):
         _, _, _, _, infos = env.step(still(env))
-        seen += infos["home_0"]["touches"]
-    assert "home_0" in seen
-    assert infos["away_0"]["possession"] == "home"
+        seen |= infos["home_0"]["touches"]
+    assert seen[0]  # home_0, in possible_agents order
+    assert infos["away_0"]["possession"] == 0  # home
     assert env.match_state()["last_touch"] == 0
