@@ -64,6 +64,7 @@ from football_env import rewards as reward_channels
 from football_env.game import FootballGame
 from football_env.parallel_env import FootballParallelEnv, agent_names
 from football_env.scenarios import with_scenario
+from football_env.validation import _NUMERIC_KINDS, _dtype_problem
 
 
 def default_num_threads() -> int:
@@ -118,19 +119,27 @@ def replicate(template, n: int, chunks: Sequence[np.ndarray], replica: Callable)
     return items
 
 
-def check_actions(actions, shape: tuple[int, ...]) -> np.ndarray:
-    """``actions`` as float64 of ``shape`` clipped to [-1, 1] (``validation.check_action``
-    for a whole batch), or ``ValueError`` naming the problem."""
-    try:
-        array = np.asarray(actions, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"actions must be numeric, got {type(actions).__name__}") from error
-    if array.shape != shape:
-        raise ValueError(f"actions must have shape {shape}, got {array.shape}")
+def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """``actions`` as float64 of ``shape`` clipped to [-1, 1], or ``ValueError`` naming the
+    problem: ``validation.check_action``'s rules (real numbers only, no masked arrays or
+    bfloat16, finite) for a whole batch."""
+    if type(actions) is not np.ndarray or actions.dtype.kind not in _NUMERIC_KINDS:
+        problem = _dtype_problem(actions)
+        if problem is not None:
+            raise ValueError(f"actions are {problem}")
+        try:
+            actions = np.asarray(actions)
+        except (TypeError, ValueError, RuntimeError) as error:
+            raise ValueError(f"actions must be real numbers of shape {shape}") from error
+        if actions.dtype.kind not in _NUMERIC_KINDS:
+            raise ValueError(f"actions must be real numbers, got dtype {actions.dtype}")
+    if actions.shape != shape:
+        raise ValueError(f"actions must have shape {shape}, got {actions.shape}")
+    array = actions.astype(np.float64)
     if not np.isfinite(array).all():
-        bad = np.argwhere(~np.isfinite(array))[0]
-        raise ValueError(f"actions contain NaN or inf (first at index {tuple(bad)})")
-    return np.clip(array, -1.0, 1.0)
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise ValueError(f"actions contain NaN or inf (first at index {bad})")
+    return np.clip(array, -1.0, 1.0, out=array)
 
 
 def seed_list(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
@@ -158,9 +167,8 @@ def reset_mask(options: dict | None, n: int) -> tuple[np.ndarray, dict | None]:
     return mask, options or None
 
 
-#: Info channels: the football reward channels plus the match result on the last step.
-INFO_CHANNELS = tuple(reward_channels.CHANNELS) + tuple(
-    c for c in ("match_result",) if c not in reward_channels.CHANNELS)
+#: The channels of ``infos["reward_channels"]``, in ``MatchBatch.channels`` order.
+INFO_CHANNELS = tuple(reward_channels.CHANNELS)
 
 
 class MatchBatch:
@@ -173,7 +181,7 @@ class MatchBatch:
 
     After ``run`` the arrays below hold, per match, the latest step (or reset):
     ``obs[key]`` (N, P, ...) float32; ``channels`` (N, C, P) float64 in ``INFO_CHANNELS``
-    order (match_result 0: the API layers fill it); ``goal`` (N,) +1 / -1 / 0;
+    order; ``goal`` (N,) +1 / -1 / 0;
     ``scorer`` (N,); ``possessor`` (N,) last toucher (the scorer on a goal step), -1
     none; ``touch``, ``fallen`` (N, P) bool; ``unstable``, ``terminated``,
     ``truncated`` (N,) bool; ``score`` (N, 2) int64.
@@ -196,7 +204,6 @@ class MatchBatch:
         self.observation_keys: tuple[str, ...] = tuple(template.observations.space().spaces)
         self.obs = {k: np.zeros((n, *v.shape), np.float32) for k, v in sample.items()}
         self.channels = np.zeros((n, len(INFO_CHANNELS), p))
-        self._game_channels = [INFO_CHANNELS.index(c) for c in reward_channels.CHANNELS]
         self.goal = np.zeros(n, np.int64)
         self.scorer = np.full(n, -1, np.int64)
         self.possessor = np.full(n, -1, np.int64)
@@ -249,7 +256,7 @@ class MatchBatch:
 
     def _record_step(self, j: int, game: FootballGame) -> None:
         o = game.step(self._actions[j])
-        self.channels[j, self._game_channels] = [o.channels[c] for c in reward_channels.CHANNELS]
+        self.channels[j] = [o.channels[c] for c in INFO_CHANNELS]
         self.goal[j], self.scorer[j] = o.goal, o.scorer
         self.possessor[j] = o.scorer if o.goal else game.last_touch
         self.touch[j], self.fallen[j] = o.touch, o.fallen
@@ -271,11 +278,7 @@ class MatchBatch:
         """The single env's info keys for every match and player, batched: per-match
         keys (N, ...), per-player keys (N, P); ``reward_channels`` {name: (N, P)}."""
         team = self.team()
-        ended = self.terminated | self.truncated
-        own = self.score[:, team]  # (N, P)
-        result = np.where(ended[:, None], np.sign(own - self.score[:, 1 - team]), 0)
         channels = self.channels.copy()
-        channels[:, INFO_CHANNELS.index("match_result")] = result
         possession = np.where(self.possessor >= 0, team[np.maximum(self.possessor, 0)], -1)
         return {
             "score": self.score.copy(),
@@ -285,8 +288,8 @@ class MatchBatch:
             "touches": self.touch.copy(),
             "possession": possession,
             "goal_team": np.select([self.goal > 0, self.goal < 0], [0, 1], -1),
-            "goal_scorer": np.where(self.goal != 0, self.scorer, -1),
-            "match_result": result,
+            "goal_scorer": self.scorer.copy(),
+            "match_result": channels[:, INFO_CHANNELS.index("match_result")].astype(np.int64),
             "reward_channels": {c: channels[:, k] for k, c in enumerate(INFO_CHANNELS)},
         }
 
@@ -368,7 +371,7 @@ class FootballSelfPlayVectorEnv(_Autoreset):
         self.batch.run(mask, np.zeros(n, bool), None)
         self._needs_reset[mask] = False
         self._started = True
-        return self._observations(), self._infos()
+        return self._observations(), self._infos(mask)
 
     def step(self, actions) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         b = self.batch
@@ -408,7 +411,8 @@ class FootballSelfPlayVectorEnv(_Autoreset):
                                   axis=2)
         return {k: v.copy() for k, v in obs.items()}
 
-    def _infos(self) -> dict[str, Any]:
+    def _infos(self, mask: np.ndarray | None = None) -> dict[str, Any]:
+        """Infos of every match (``mask``: the matches just reset; the others keep theirs)."""
         return self.batch.infos()
 
     def close(self) -> None:
@@ -436,6 +440,12 @@ def _where(mask: np.ndarray, a: Any, b: Any) -> Any:
         return {k: _where(mask, a[k], b[k]) for k in a}
     m = mask.reshape(mask.shape + (1,) * (np.ndim(a) - 1))
     return np.where(m, a, b)
+
+
+def _zeros(tree: Any) -> Any:
+    if isinstance(tree, dict):
+        return {k: _zeros(v) for k, v in tree.items()}
+    return np.zeros_like(tree)
 
 
 def _with_masks(infos: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
@@ -510,7 +520,8 @@ class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
 
     def _same_step_reset(self, ended, observations, infos) -> dict[str, Any]:
         out = super()._same_step_reset(ended, observations, infos)
-        out["final_info"] = _with_masks(_take_rows(out["final_info"], ended), ended)
+        final = _take_rows(out["final_info"], ended)
+        out["final_info"] = _with_masks(_where(ended, final, _zeros(final)), ended)
         return out
 
     def _observations(self) -> Any:
@@ -521,13 +532,17 @@ class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
                                    for k in self.observation_keys], axis=1)
         return {k: obs[k][:, i].copy() for k in self.observation_keys}
 
-    def _infos(self) -> dict[str, Any]:
+    def _infos(self, mask: np.ndarray | None = None) -> dict[str, Any]:
+        """Gymnasium's layout; after a masked reset only the reset envs' entries, as
+        ``SyncVectorEnv`` gives them (the others zero, their ``_key`` masks False)."""
         infos = self.batch.infos()
         i = self._index
         for key in PLAYER_INFO_KEYS:
             infos[key] = infos[key][:, i]
         infos["reward_channels"] = {k: v[:, i] for k, v in infos["reward_channels"].items()}
-        return _with_masks(infos, np.ones(self.num_envs, bool))
+        if mask is None or mask.all():
+            return _with_masks(infos, np.ones(self.num_envs, bool))
+        return _with_masks(_where(mask, infos, _zeros(infos)), mask)
 
 
 def _take_rows(infos: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:

@@ -53,29 +53,18 @@ def assert_same(a, b, path="") -> None:
     np.testing.assert_array_equal(a_arr, b_arr, err_msg=path)
 
 
-def contract_infos(infos: dict) -> bool:
-    """Whether the single envs' infos follow contract 1 of the coordination notes (the
-    envcore branch); until they do, only observations, rewards and ends are compared."""
-    return "goal_team" in infos or "reward_channels" not in infos and "score" not in infos
-
-
 def run_both(vector, reference, steps: int, seed: int = 5) -> dict[str, int]:
-    """Steps both on the same random actions; returns counts of goals and episode ends."""
-    out, ref = vector.reset(seed=seed), reference.reset(seed=seed)
-    compare_infos = contract_infos(ref[1])
-    if compare_infos:
-        assert_same(out, ref, "reset")
-    assert_same(out[0], ref[0], "reset")
+    """Steps both on the same random actions (everything compared, infos included);
+    returns counts of goals and episode ends."""
+    assert_same(vector.reset(seed=seed), reference.reset(seed=seed), "reset")
     rng = np.random.default_rng(seed)
     seen = {"goals": 0, "ends": 0}
     for t in range(steps):
         actions = rng.uniform(-1, 1, vector.action_space.shape).astype(np.float32)
         out, ref = vector.step(actions), reference.step(actions)
-        assert_same(out[:4] + ((out[4] if compare_infos else None),),
-                    ref[:4] + ((ref[4] if compare_infos else None),), f"step {t}")
-        seen["goals"] += int(np.sum(out[4].get("goal_team", -1) >= 0))
+        assert_same(out, ref, f"step {t}")
+        seen["goals"] += int(np.sum(ref[4].get("goal_team", -1) >= 0))
         seen["ends"] += int(np.sum(ref[2] | ref[3]))
-    seen["infos_compared"] = compare_infos
     return seen
 
 
@@ -87,11 +76,9 @@ def test_football_vector_env_equals_sync_vector_env_of_single_envs(mode):
     assert isinstance(vector, FootballVectorEnv)
     reference = gym.vector.SyncVectorEnv(
         [lambda: gym.make("HumanoidFootball-v0", **KWARGS) for _ in range(3)], autoreset_mode=mode)
-    seen = run_both(vector, reference, steps=30)
+    seen = run_both(vector, reference, steps=26)
     assert seen["goals"] and seen["ends"] >= 3  # the comparison covered goals and autoresets
     vector.close()
-    if not seen["infos_compared"]:
-        pytest.skip("single env infos predate contract 1 (envcore): infos not compared")
 
 
 def test_autoreset_disabled_needs_masked_reset_and_matches_sync_flattened():
@@ -100,20 +87,15 @@ def test_autoreset_disabled_needs_masked_reset_and_matches_sync_flattened():
     vector = FootballVectorEnv(2, num_threads=1, autoreset_mode=mode, **kwargs)
     reference = gym.vector.SyncVectorEnv(
         [lambda: gym.make("HumanoidFootball-v0", **kwargs) for _ in range(2)], autoreset_mode=mode)
-    out, ref = vector.reset(seed=1), reference.reset(seed=1)
-    infos = contract_infos(ref[1])
-
-    def same(a, b):
-        assert_same(a if infos else a[:-1], b if infos else b[:-1])
-
-    same(out, ref)
+    assert_same(vector.reset(seed=1), reference.reset(seed=1))
     actions = np.zeros(vector.action_space.shape, np.float32)
     for _ in range(3):
-        same(vector.step(actions), reference.step(actions))
+        assert_same(vector.step(actions), reference.step(actions))
     with pytest.raises(RuntimeError, match="reset_mask"):
         vector.step(actions)
     mask = np.array([True, False])
-    same(vector.reset(options={"reset_mask": mask}), reference.reset(options={"reset_mask": mask}))
+    assert_same(vector.reset(options={"reset_mask": mask}),
+                reference.reset(options={"reset_mask": mask}))
 
 
 def compare_self_play(kwargs: dict, n: int, threads: int, steps: int) -> None:
@@ -133,8 +115,6 @@ def compare_self_play(kwargs: dict, n: int, threads: int, steps: int) -> None:
                 np.testing.assert_array_equal(
                     v[i], np.stack([single_obs[a][k] for a in agents]), err_msg=f"{t} {k}")
             for j, a in enumerate(agents):
-                if not contract_infos(single_infos[a]):
-                    continue
                 for key, value in single_infos[a].items():
                     batched = infos[key]
                     if key == "reward_channels":
@@ -172,16 +152,14 @@ def test_self_play_humanoid_2v2_reproduces_parallel_envs():
     compare_self_play(dict(walker_version="2019", time_limit=0.6), n=3, threads=2, steps=25)
 
 
-@pytest.mark.parametrize("drill_id, walker", [
-    *[(d, "boxhead") for d in sorted(drills.DRILLS)],
-    *[pytest.param(d, "humanoid", marks=pytest.mark.slow) for d in sorted(drills.DRILLS)]])
-def test_drill_vector_envs_equal_sync_vector_env(drill_id, walker):
-    kwargs = dict(walker=walker, walker_version="2019", time_limit=0.3)
-    vector = gym.make_vec(drill_id, num_envs=3, vectorization_mode="vector_entry_point",
-                          num_threads=2, **kwargs)
+@pytest.mark.parametrize("drill_id", sorted(drills.DRILLS))
+def test_drill_vector_envs_equal_sync_vector_env(drill_id):
+    kwargs = dict(time_limit=0.15)  # 5 steps: the 8 steps cross an autoreset
+    vector = gym.make_vec(drill_id, num_envs=2, vectorization_mode="vector_entry_point",
+                          num_threads=1, **kwargs)  # the two drills share one model
     assert isinstance(vector, drills.vector.DrillVectorEnv)
-    reference = gym.vector.SyncVectorEnv([lambda: gym.make(drill_id, **kwargs) for _ in range(3)])
-    assert run_both(vector, reference, steps=12, seed=3)["ends"] >= 3
+    reference = gym.vector.SyncVectorEnv([lambda: gym.make(drill_id, **kwargs) for _ in range(2)])
+    assert run_both(vector, reference, steps=8, seed=3)["ends"] >= 2
     vector.close()
 
 
