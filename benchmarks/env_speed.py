@@ -14,7 +14,7 @@ Measures, on uniformly random actions (2v2 humanoids, walker 2019 by default):
     ``mujoco.rollout`` (open-loop, its own thread pool) as physics-only references,
     and a Gymnasium ``AsyncVectorEnv`` of single envs (one process per core);
   * scaling: 1, 2, 4, ... matches in one process: control steps/s of all matches
-    together, and resident memory per match.
+    together, and memory per match (resident, and allocated by MuJoCo).
 Prints the load average (``os.getloadavg``) beside each section and the cores the
 vector env kept busy (CPU time / wall time): other processes on the machine skew every
 figure (with Linux's autogroup scheduling a loaded machine gives this session one fair
@@ -44,6 +44,15 @@ def rss_mb() -> float:
     """Resident memory of this process (MB)."""
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def allocated_mb(envs: FootballSelfPlayVectorEnv) -> float:
+    """MuJoCo memory allocated per match (MB): its MjData (buffer and arena, mostly never
+    touched, so beyond the resident figure) and its share of the per-thread models."""
+    games = envs.batch.games
+    models = {id(g.scene.model): g.scene.model.nbuffer for g in games}
+    data = sum(g.scene.data.nbuffer + g.scene.data.narena for g in games)
+    return (data + sum(models.values())) / len(games) / 2**20
 
 
 def bench_ours(steps: int, resets: int, walker_version: str) -> dict[str, float]:
@@ -193,7 +202,7 @@ def main(argv=None) -> None:
 
     print(f"\nmatches in one process ({args.vector_steps} steps each, {cores} threads)")
     print(f"{'matches':>8s}{'steps/s':>10s}{'x one env':>10s}{'MB/match':>10s}"
-          f"{'cores busy':>12s}   load")
+          f"{'(alloc)':>9s}{'cores busy':>12s}   load")
     table = {}
     for n in args.matches:
         before = rss_mb()
@@ -203,7 +212,7 @@ def main(argv=None) -> None:
         rate, busy = bench_vector(envs, args.vector_steps)
         table[n] = (rate, envs)
         print(f"{n:8d}{rate:10.0f}{rate / ours['steps_per_s']:10.2f}{memory:10.0f}"
-              f"{busy:12.2f}   {load()}")
+              f"{allocated_mb(envs):9.0f}{busy:12.2f}   {load()}")
         if n != max(args.matches):
             envs.close()
     best_n = max(args.matches)

@@ -13,7 +13,10 @@ Python of one match overlaps the physics of others. (``mujoco.rollout`` also ste
 many ``MjData`` in native threads, but as open-loop ``mj_step`` sequences: it could
 not check goals and touches after every substep, nor keep dm_control's
 ``mj_step2`` / ``mj_step1`` order, so it would change the results;
-``benchmarks/env_speed.py`` measures both.)
+``benchmarks/env_speed.py`` measures both.) The Python of a match step (rewards,
+observations, events: about a fifth of it) holds the GIL, so one process scales until
+the Python of all its matches fills one core (about five cores at today's costs); on
+bigger machines run one such process per group of cores.
 
 Two APIs sit on it, both with Gymnasium 1.x autoreset (``AutoresetMode``, default
 ``NEXT_STEP``: the step after an episode ends resets that match, ignores its action
