@@ -64,7 +64,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from football_env import rewards as reward_channels
-from football_env.game import FootballGame
+from football_env.game import FootballGame, check_placement
 from football_env.parallel_env import FootballParallelEnv, agent_names
 from football_env.scenarios import with_scenario
 from football_env.validation import _NUMERIC_KINDS, _dtype_problem
@@ -220,6 +220,7 @@ class MatchBatch:
         self._actions = np.zeros((n, p, self.num_actuators))
         self._reset = np.zeros(n, bool)
         self._step = np.zeros(n, bool)
+        self._placement: dict | None = None
 
     def seed(self, seeds: Sequence[int | None]) -> None:
         """Match i's generator becomes ``default_rng(seeds[i])`` where not None
@@ -228,9 +229,12 @@ class MatchBatch:
             if s is not None:
                 self.rngs[i] = np.random.default_rng(s)
 
-    def run(self, reset: np.ndarray, step: np.ndarray, actions: np.ndarray | None) -> None:
-        """Resets the matches where ``reset``, steps those where ``step`` with their rows of
-        ``actions`` (N, P, A) (validated and clipped: ``check_actions``), in parallel."""
+    def run(self, reset: np.ndarray, step: np.ndarray, actions: np.ndarray | None,
+            placement: dict | None = None) -> None:
+        """Resets the matches where ``reset`` (kick-offs placed by ``placement``, checked by
+        ``check_placement``), steps those where ``step`` with their rows of ``actions``
+        (N, P, A) (validated and clipped: ``check_actions``), in parallel."""
+        self._placement = placement
         self._reset[:] = reset
         self._step[:] = step & ~self._reset
         if actions is not None:
@@ -241,7 +245,7 @@ class MatchBatch:
         for j in chunk:
             game = self.games[j]
             if self._reset[j]:
-                game.reset(self.rngs[j])
+                game.reset(self.rngs[j], self._placement)
                 self._record_reset(j)
             elif self._step[j]:
                 self._record_step(j, game)
@@ -336,6 +340,9 @@ class FootballSelfPlayVectorEnv(_Autoreset):
         / ``infos["final_info"]`` with the ``_final_obs`` mask).
       scenario, **env_kwargs: as ``football_env.parallel_env`` (no rendering).
 
+    ``reset(seed, options)``: ``options`` may hold ``reset_mask`` (Gymnasium's) and the
+    kick-off placement of ``FootballParallelEnv.reset`` (the same for every match reset,
+    as ``SyncVectorEnv`` passes it to each sub-env).
     ``step(actions)``: actions (num_envs, num_agents, 56) in [-1, 1]. Returns
     observations {key: (num_envs, num_agents, ...)} float32 (or (num_envs, num_agents,
     size) with ``flatten_observations``), rewards (num_envs, num_agents) float64 (the
@@ -366,15 +373,18 @@ class FootballSelfPlayVectorEnv(_Autoreset):
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None) -> tuple[Any, dict[str, Any]]:
         n = self.num_envs
-        mask, options = reset_mask(options, n)
-        if options:
-            raise ValueError(f"unsupported reset options {sorted(options)}")
+        mask, placement = self._reset_options(options)
         seeds = seed_list(seed, n)
         self.batch.seed([s if m else None for s, m in zip(seeds, mask)])
-        self.batch.run(mask, np.zeros(n, bool), None)
+        self.batch.run(mask, np.zeros(n, bool), None, placement)
         self._needs_reset[mask] = False
         self._started = True
         return self._observations(), self._infos(mask)
+
+    def _reset_options(self, options: dict | None) -> tuple[np.ndarray, dict | None]:
+        """(reset mask, checked kick-off placement), validated before anything changes."""
+        mask, rest = reset_mask(options, self.num_envs)
+        return mask, check_placement(rest, self.num_agents) if rest else None
 
     def step(self, actions) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         b = self.batch
@@ -501,7 +511,7 @@ class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None):
-        mask, _ = reset_mask(options, self.num_envs)
+        mask, _ = self._reset_options(options)
         for j, s in enumerate(seed_list(seed, self.num_envs)):
             if s is not None and mask[j]:  # FootballSingleAgentEnv.reset: policies use s + 1
                 self._policy_rngs[j] = np.random.default_rng(s + 1)

@@ -96,6 +96,10 @@ def test_autoreset_disabled_needs_masked_reset_and_matches_sync_flattened():
     mask = np.array([True, False])
     assert_same(vector.reset(options={"reset_mask": mask}),
                 reference.reset(options={"reset_mask": mask}))
+    placed = {"ball_pos": (1.0, -2.0), "player_yaw": np.zeros(4)}  # contract 6, every env
+    assert_same(vector.reset(seed=2, options=placed), reference.reset(seed=2, options=placed))
+    with pytest.raises(ValueError, match="unknown reset options"):
+        vector.reset(options={"ball": (0, 0)})
 
 
 def compare_self_play(kwargs: dict, n: int, threads: int, steps: int) -> None:
