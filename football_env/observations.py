@@ -125,6 +125,10 @@ class ObservationBuilder:
         self.prev_action = np.zeros((n, scene.num_actuators))
         self._arena_dims = [(k, 3 if k.endswith("_mid") else 2) for k in ARENA_KEYS]
         self._flat_points = np.array([dim == 2 for _, dim in self._arena_dims])
+        #: (key, 2-d?, index among the 2-d or the 3-d points) in ``ARENA_KEYS`` order.
+        self._arena_slots = [(key, bool(flat), int(np.sum(self._flat_points[:i] == flat)))
+                             for i, (key, flat) in enumerate(zip(ARENA_KEYS, self._flat_points))]
+        self._split_cache: tuple | None = None
         self._arena_cache: tuple | None = None
 
     # ------------------------------------------------------------------ spaces
@@ -179,21 +183,20 @@ class ObservationBuilder:
 
     def _arena(self, pos: np.ndarray, xmat: np.ndarray) -> dict[str, np.ndarray]:
         """Goal mids egocentrically in 3-d; corners in 2-d (heading or dm_control frame)."""
-        delta = self._arena_points() - pos[:, None, :]
-        mids = to_egocentric(delta[:, ~self._flat_points], xmat)
+        points = self._arena_points()
+        if self._split_cache is None or self._split_cache[0] is not points:
+            self._split_cache = (points, points[:, ~self._flat_points],
+                                 points[:, self._flat_points, :2])
+        _, mid_points, flat_points = self._split_cache
+        mids = to_egocentric(mid_points - pos[:, None, :], xmat)
+        delta = flat_points - pos[:, None, :2]
         if self.arena_frame == "heading":
             forward = xmat[:, :2, self.scene.forward_axis]
             forward = forward / (np.sqrt(np.einsum("nd,nd->n", forward, forward))[:, None] + 1e-9)
             heading = np.empty((len(pos), 2, 2))  # columns: forward, left
             heading[:, :, 0] = forward
             heading[:, 0, 1], heading[:, 1, 1] = -forward[:, 1], forward[:, 0]
-            flat = to_egocentric(delta[:, self._flat_points, :2], heading)
+            flat = to_egocentric(delta, heading)
         else:
-            flat = to_egocentric(delta[:, self._flat_points, :2], xmat)
-        out, k_flat, k_mid = {}, 0, 0
-        for key, dim in self._arena_dims:
-            if dim == 2:
-                out[key], k_flat = flat[:, k_flat], k_flat + 1
-            else:
-                out[key], k_mid = mids[:, k_mid], k_mid + 1
-        return out
+            flat = to_egocentric(delta, xmat)
+        return {key: (flat if is_flat else mids)[:, k] for key, is_flat, k in self._arena_slots}
