@@ -178,3 +178,39 @@ def test_bad_input_is_refused_clearly():
         vector.step(np.full(vector.action_space.shape, np.nan))
     with pytest.raises(ValueError, match="render"):
         FootballVectorEnv(1, walker="boxhead", render_mode="rgb_array")
+
+
+def test_mujoco_steps_release_the_gil():
+    """The design's premise: while one thread is inside mj_step1 / mj_step2 another
+    thread runs Python. With a 10 s switch interval a thread holding the GIL would keep
+    it for its whole loop; the main thread must run before the loop ends."""
+    import sys
+    import threading
+
+    import mujoco
+
+    from football_env.scene import Scene
+
+    scene = Scene(1, 1, "boxhead", "2019")
+    mujoco.mj_forward(scene.model, scene.data)
+    started, done = threading.Event(), threading.Event()
+
+    def loop() -> None:
+        for k in range(3000):
+            mujoco.mj_step2(scene.model, scene.data)
+            mujoco.mj_step1(scene.model, scene.data)
+            if k == 0:
+                started.set()
+        done.set()
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(10.0)
+    try:
+        worker = threading.Thread(target=loop)
+        worker.start()
+        started.wait()  # waking up needs the GIL back from the looping worker
+        ran_during_loop = not done.is_set()
+        worker.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert ran_during_loop
