@@ -95,7 +95,7 @@ def main(argv=None) -> None:
     parser.add_argument("--steps", type=int, default=600)
     parser.add_argument("--resets", type=int, default=30)
     parser.add_argument("--vector-steps", type=int, default=400)
-    parser.add_argument("--walker-version", default="2020", choices=["2020", "2019"])
+    parser.add_argument("--walker-version", default="2019", choices=["2019", "2020"])
     parser.add_argument("--repeats", type=int, default=3,
                         help="ours and raw mj_step alternate this often; the best of each counts")
     args = parser.parse_args(argv)

@@ -97,8 +97,11 @@ class DrillEnv(gym.Env):
         self._reset_physics(np.random.default_rng(0))
         sample = self._observe()
         self.observation_keys: tuple[str, ...] = tuple(sample)
+        context = set(self._context())
         self.observation_space = spaces.Dict(
-            {k: spaces.Box(-np.inf, np.inf, v.shape, np.float32) for k, v in sample.items()})
+            {k: spaces.Box(*(self._context_bounds(k) if k in context else
+                             self.observations.bounds(k, v.shape)), v.shape, np.float32)
+             for k, v in sample.items()})
 
     # ----------------------------------------------------------- subclass API
     def _setup(self) -> None:
@@ -115,6 +118,10 @@ class DrillEnv(gym.Env):
     def _channels(self) -> dict[str, float]:
         """Every reward channel of the step just simulated."""
         raise NotImplementedError
+
+    def _context_bounds(self, key: str) -> tuple[float, float]:
+        """(low, high) of a context key (default unbounded)."""
+        return -np.inf, np.inf
 
     def _terminated(self) -> bool:
         return False

@@ -90,6 +90,11 @@ class KickToTargetEnv(DrillEnv):
             "velocity_ball_to_target": velocity_ball_to_target(self.scene, self.target),
         }
 
+    def _context_bounds(self, key: str) -> tuple[float, float]:
+        if key == "window_remaining":
+            return 0.0, float(self.config.window[1] + self.config.control_timestep)
+        return -np.inf, np.inf
+
     def _context(self) -> dict[str, np.ndarray]:
         left = max(0, self.window_steps - self.step_count) * self.config.control_timestep
         return {"target_ego_position": self.egocentric(self.target)[0],

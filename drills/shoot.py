@@ -73,6 +73,9 @@ class ShootEnv(DrillEnv):
         settled = spent and np.linalg.norm(self.scene.ball_vel()) < self.config.settle_speed
         return bool(self.goal != 0 or self.over_budget or settled)
 
+    def _context_bounds(self, key: str) -> tuple[float, float]:
+        return 0.0, float(self.config.touch_budget)  # touches_left
+
     def _context(self) -> dict[str, np.ndarray]:
         return {"touches_left": np.array([max(0, self.config.touch_budget - self.touches)])}
 

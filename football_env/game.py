@@ -15,6 +15,7 @@ methods work on arrays indexed by player (home players first).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -34,7 +35,8 @@ PLACEMENT_KEYS = ("ball_pos", "player_pos", "player_yaw")
 
 
 def check_placement(options: dict | None, num_players: int) -> dict[str, np.ndarray]:
-    """Validates ``reset(options=...)``: any subset of ``PLACEMENT_KEYS``, finite values,
+    """Validates ``reset(options=...)``: any subset of ``PLACEMENT_KEYS`` (other keys are
+    ignored with a warning), finite values,
     ``ball_pos`` (x, y) or (x, y, z), ``player_pos`` (n, 2), ``player_yaw`` (n,), metres /
     radians in world coordinates (home attacks +x). Returns them as float arrays."""
     if options is None:
@@ -42,14 +44,15 @@ def check_placement(options: dict | None, num_players: int) -> dict[str, np.ndar
     if not isinstance(options, dict):
         raise TypeError(f"options must be a dict with keys among {PLACEMENT_KEYS}, "
                         f"got {type(options).__name__}")
-    unknown = sorted(set(options) - set(PLACEMENT_KEYS))
-    if unknown:
-        raise ValueError(f"unknown reset options {unknown}; accepted: {list(PLACEMENT_KEYS)}")
+    unknown = sorted(set(options) - set(PLACEMENT_KEYS), key=str)
+    if unknown:  # ignored as Gymnasium envs do (API checkers pass made-up options), said
+        warnings.warn(f"reset options {unknown} ignored; placement keys are "
+                      f"{list(PLACEMENT_KEYS)}", stacklevel=4)
     shapes = {"ball_pos": ((2,), (3,)), "player_pos": ((num_players, 2),),
               "player_yaw": ((num_players,),)}
     out = {}
     for key, value in options.items():
-        if value is None:
+        if value is None or key not in shapes:
             continue
         array = np.asarray(value)
         if array.dtype.kind not in "iuf" or array.shape not in shapes[key]:
@@ -110,6 +113,8 @@ class FootballGame:
       spawner: kick-off placement (default ``uniform_spawn``).
       arena_frame: frame of the 2-d arena observations ("heading" or "dm_control",
         see ``ObservationBuilder``).
+      others_end_effectors: add the other players' own-frame end effectors to their rows
+        (``ObservationBuilder``).
     """
 
     def __init__(
@@ -124,8 +129,10 @@ class FootballGame:
         pitch_half_size: tuple[float, float] | None = None,
         spawner: Spawner = uniform_spawn,
         arena_frame: str = "heading",
+        others_end_effectors: bool = False,
     ):
         team_size = validation.check_int("team_size", team_size, 1, 11)
+        validation.check_bool("others_end_effectors", others_end_effectors)
         physics_timestep, control_timestep = validation.check_timesteps(physics_timestep,
                                                                         control_timestep)
         time_limit = validation.check_time_limit(time_limit, control_timestep)
@@ -139,7 +146,8 @@ class FootballGame:
         self.time_limit = time_limit
         self.max_steps = int(round(time_limit / control_timestep))
         self.contacts = ContactTracker(self.scene)
-        self.observations = ObservationBuilder(self.scene, arena_frame=arena_frame)
+        self.observations = ObservationBuilder(self.scene, arena_frame=arena_frame,
+                                               others_end_effectors=others_end_effectors)
         self.rewards = RewardChannels(self.scene)
         self.step_count = 0
         self.unstable = False  # the last step blew up

@@ -36,6 +36,9 @@ BALL_KEYS = ("ball_ego_position", "ball_ego_linear_velocity", "ball_ego_angular_
 OTHER_PLAYER_FEATURES = ("ego_position", "ego_linear_velocity", "ego_orientation",
                          "ego_end_effectors_pos")
 PLAYER_KEYS = ("teammates", "opponents")
+#: Keys whose every entry lies in [-1, 1]: the previous (clipped) action, the V2020
+#: actuator filter's state (a running average of actions) and a unit axis.
+UNIT_KEYS = ("prev_action", "actuator_activation", "world_zaxis")
 ARENA_FRAMES = ("heading", "dm_control")
 
 
@@ -74,11 +77,17 @@ class ObservationBuilder:
         determined as the paper says (Section 2 footnote). "dm_control": dm_control's
         ``xy @ xmat[:2, :2]``, which for the Y-up CMU root mixes the lateral offset
         with a lean-scaled forward offset.
+      others_end_effectors: append to each ``teammates`` / ``opponents`` row the other
+        player's own ``end_effectors_pos`` (12 columns, in *its* root frame), the
+        ``{prefix}_end_effectors_pos`` observable dm_control adds (humanoids only).
     """
 
     def __init__(self, scene: Scene, include_others: bool = True, include_arena: bool = True,
-                 arena_frame: str = "heading"):
+                 arena_frame: str = "heading", others_end_effectors: bool = False):
         check_choice("arena_frame", arena_frame, ARENA_FRAMES)
+        if others_end_effectors and scene.walker_kind != "humanoid":
+            raise ValueError("others_end_effectors needs walker='humanoid' (the BoxHead has "
+                             "no end effectors)")
         self.arena_frame = arena_frame
         self.scene = scene
         self.include_others = include_others
@@ -96,14 +105,20 @@ class ObservationBuilder:
                                 if scene.walker_kind == "humanoid" else None)
         self._others_idx: dict[str, np.ndarray] = {}
         if include_others:
+            team = scene.player_team
             for key, prefix in (("teammates", "teammate"), ("opponents", "opponent")):
                 rows = []
                 for i in range(n):
+                    # dm_control numbers the others of each kind in player order
+                    others = [j for j in range(n)
+                              if j != i and (team[j] == team[i]) == (key == "teammates")]
                     k = 0
                     player_rows = []
                     while f"{prefix}_{k}_ego_position" in index[i]:
-                        player_rows.append(np.concatenate(
-                            [index[i][f"{prefix}_{k}_{f}"] for f in OTHER_PLAYER_FEATURES]))
+                        parts = [index[i][f"{prefix}_{k}_{f}"] for f in OTHER_PLAYER_FEATURES]
+                        if others_end_effectors:
+                            parts.append(index[others[k]]["end_effectors_pos"])
+                        player_rows.append(np.concatenate(parts))
                         k += 1
                     rows.append(player_rows)
                 counts = {len(r) for r in rows}
@@ -129,10 +144,25 @@ class ObservationBuilder:
 
     # ------------------------------------------------------------------ spaces
     def space(self) -> spaces.Dict:
-        """The Dict observation space of one player (all players share it)."""
+        """The Dict observation space of one player (all players share it).
+
+        Bounds are finite where the value is bounded by construction (``bounds``), else
+        infinite (positions, velocities, accelerations, angles past soft joint limits).
+        """
         sample = self.build()
-        return spaces.Dict({k: spaces.Box(-np.inf, np.inf, v.shape[1:], np.float32)
+        return spaces.Dict({k: spaces.Box(*self.bounds(k, v.shape[1:]), v.shape[1:], np.float32)
                             for k, v in sample.items()})
+
+    def bounds(self, key: str, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of one key: [-1, 1] for clipped actions, filtered actuator targets
+        and unit axes (``world_zaxis``, the other players' ``ego_orientation`` columns),
+        infinite elsewhere."""
+        low, high = np.full(shape, -np.inf, np.float32), np.full(shape, np.inf, np.float32)
+        if key in UNIT_KEYS:
+            low[:], high[:] = -1.0, 1.0
+        elif key in PLAYER_KEYS:
+            low[..., 6:15], high[..., 6:15] = -1.0, 1.0  # ego_orientation: three unit axes
+        return low, high
 
     # ------------------------------------------------------------------- build
     def build(self) -> dict[str, np.ndarray]:

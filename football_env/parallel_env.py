@@ -44,7 +44,6 @@ ones). The env reward stays the game reward (+1 your team scores, -1 it concedes
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping
 from typing import Any
 
@@ -89,6 +88,9 @@ class FootballParallelEnv(ParallelEnv):
       arena_frame: "heading" (default; goal and field corners as (forward, left) in
         the player's heading frame, exactly determined as the paper says) or
         "dm_control" (dm_control's projection ``xy @ xmat[:2, :2]``).
+      others_end_effectors: widen each ``teammates`` / ``opponents`` row from 27 to 39
+        columns with the other player's hands and feet in its own root frame, as
+        dm_control's ``{prefix}_end_effectors_pos`` (default off; docs/observations.md).
       render_mode: None, "rgb_array" or "human".
       render_width, render_height: frame size in pixels.
 
@@ -116,6 +118,7 @@ class FootballParallelEnv(ParallelEnv):
         pitch_half_size: tuple[float, float] | None = None,
         spawner=uniform_spawn,
         arena_frame: str = "heading",
+        others_end_effectors: bool = False,
         render_mode: str | None = None,
         render_width: int = 640,
         render_height: int = 480,
@@ -138,29 +141,24 @@ class FootballParallelEnv(ParallelEnv):
         self.observation_keys: tuple[str, ...] = tuple(self._dict_space.spaces)
         self._num_actuators = self.game.scene.num_actuators
         if flatten_observations:
-            size = sum(int(np.prod(s.shape)) for s in self._dict_space.spaces.values())
-            self._agent_obs_space = spaces.Box(-np.inf, np.inf, (size,), np.float32)
+            boxes = [self._dict_space[k] for k in self.observation_keys]
+            low = np.concatenate([b.low.ravel() for b in boxes])
+            high = np.concatenate([b.high.ravel() for b in boxes])
+            self._agent_obs_space = spaces.Box(low, high, dtype=np.float32)
         else:
             self._agent_obs_space = self._dict_space
         self._agent_action_space = spaces.Box(-1.0, 1.0, (self._num_actuators,), np.float32)
         state_size = len(self._state_vector())
         self.state_space = spaces.Box(-np.inf, np.inf, (state_size,), np.float32)
         self._has_reset = False
-        n = len(self.possible_agents)
-        self._reset_info = {
-            "score": _frozen(np.zeros(2, dtype=np.int64)), "physics_unstable": False,
-            "touched_ball": False, "fallen": False,
-            "touches": _frozen(np.zeros(n, dtype=bool)), "possession": -1, "goal_team": -1,
-            "goal_scorer": -1, "match_result": 0,
-        }
 
     # ----------------------------------------------------------------- spaces
-    @functools.cache  # noqa: B019 - one entry per agent, as PettingZoo advises
+    # The same space object on every call, as PettingZoo advises, without
+    # ``functools.cache`` (whose cache would keep every env ever built alive).
     def observation_space(self, agent: str) -> spaces.Space:
         self._check_agent(agent)
         return self._agent_obs_space
 
-    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> spaces.Box:
         self._check_agent(agent)
         return self._agent_action_space
@@ -190,8 +188,14 @@ class FootballParallelEnv(ParallelEnv):
         self.game.reset(self._rng, dict(options) if options else None)
         self.agents = list(self.possible_agents)
         self._has_reset = True
-        zeros = dict.fromkeys(CHANNELS, 0.0)
-        infos = {a: {**self._reset_info, "reward_channels": dict(zeros)} for a in self.agents}
+        common = {  # new objects on every reset: callers keep what they were given
+            "score": _frozen(np.zeros(2, dtype=np.int64)), "physics_unstable": False,
+            "touched_ball": False, "fallen": False,
+            "touches": _frozen(np.zeros(len(self.agents), dtype=bool)), "possession": -1,
+            "goal_team": -1, "goal_scorer": -1, "match_result": 0,
+        }
+        infos = {a: {**common, "reward_channels": dict.fromkeys(CHANNELS, 0.0)}
+                 for a in self.agents}
         return self._observations(), infos
 
     def step(self, actions: dict[str, Any]):

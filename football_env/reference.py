@@ -16,7 +16,7 @@ from football_env import constants
 from football_env.walkers import make_walker
 
 
-def dm_control_soccer(walker_version: str = "2020", team_size: int = 2,
+def dm_control_soccer(walker_version: str = "2019", team_size: int = 2,
                       half_size: tuple[float, float] | None = None, seed: int = 0):
     """A ``composer.Environment`` of dm_control soccer, 30 ms control.
 

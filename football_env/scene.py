@@ -79,6 +79,19 @@ def half_size_from_area(area: float) -> tuple[float, float]:
     return float(length), float(width)
 
 
+#: MuJoCo arena (bytes) per player and for the rest of the scene: a measured worst case
+#: with margin (``docs/observations.md``, "Memory"). The arena holds contacts,
+#: constraints and the solver's work space; dm_control's njmax / nconmax defaults
+#: (400 / 200 per player) make MuJoCo reserve dense matrices instead (5.4 GB for 11 v 11).
+ARENA_BYTES_PER_PLAYER = 2 << 20
+ARENA_BASE_BYTES = 16 << 20
+
+
+def arena_bytes(num_players: int) -> int:
+    """MuJoCo ``<size memory>`` for a scene of ``num_players`` walkers."""
+    return ARENA_BASE_BYTES + ARENA_BYTES_PER_PLAYER * num_players
+
+
 def _isolate_geom(worldbody, geom, name: str):
     """Moves a world geom into its own static body so it can be moved in place.
 
@@ -139,6 +152,17 @@ class Scene:
         )
         root = task.root_entity.mjcf_model
         root.option.timestep = physics_timestep
+        # MuJoCo's arena sized for this scene instead of dm_control's per-player njmax /
+        # nconmax, whose dense-solver estimate allocates gigabytes for 11 v 11 (see
+        # ``arena_bytes``); MuJoCo then bounds contacts and constraints by memory alone.
+        root.size.njmax = None
+        root.size.nconmax = None
+        root.size.memory = str(arena_bytes(self.num_players))
+        # dm_control's Physics runs a forward pass at build with every walker at the
+        # origin: a pile-up of them all, beyond any arena sized for play (11 v 11 warned
+        # mjWARN_CNSTRFULL). Contacts are off for that pass only; moving the walkers apart
+        # instead would change MuJoCo's qpos0-dependent constants and the trajectories.
+        root.option.flag.contact = "disable"
         worldbody = root.worldbody
         wall_bodies = [_isolate_geom(worldbody, g, f"hoarding_wall_{i}")
                        for i, g in enumerate(arena._walls)]
@@ -148,6 +172,7 @@ class Scene:
         self._physics = physics  # keeps dm_control's binding alive for index lookups
         self.model: mujoco.MjModel = physics.model.ptr
         self.data: mujoco.MjData = physics.data.ptr
+        self.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.physics_timestep = physics_timestep
         self.control_timestep = control_timestep
         self.n_substeps = int(round(control_timestep / physics_timestep))

@@ -8,15 +8,28 @@ from pettingzoo.test import api_test, parallel_api_test
 
 import football_env
 
+# Expected checker warnings, filtered with the reason:
+# * PettingZoo's api_test warns "Observation is not a NumPy array" for every Dict
+#   observation (its checks are written for Box observations); ours are Dicts by design
+#   (``flatten_observations=True`` gives a Box).
+# * Gymnasium's check_env warns about infinite Box bounds: positions, velocities and
+#   accelerations have no finite bound (the bounded keys have theirs, see
+#   ``ObservationBuilder.bounds``).
+DICT_OBSERVATION = "ignore:Observation is not a NumPy array"
+UNBOUNDED = "ignore:A Box observation space (minimum|maximum) value is"
 
+
+@pytest.mark.filterwarnings(DICT_OBSERVATION)
 def test_parallel_api():
     parallel_api_test(football_env.parallel_env(time_limit=0.6), num_cycles=30)
 
 
+@pytest.mark.filterwarnings(DICT_OBSERVATION)
 def test_aec_api():
     api_test(football_env.env(time_limit=0.6), num_cycles=15)
 
 
+@pytest.mark.filterwarnings(UNBOUNDED)
 def test_gymnasium_single_agent_view_passes_check_env():
     env = gym.make("HumanoidFootball-v0", time_limit=0.6)
     check_env(env.unwrapped, skip_render_check=True)
@@ -40,7 +53,7 @@ def test_agents_spaces_and_metadata():
         env.observation_space("home_7")
 
 
-@pytest.mark.parametrize("team_size", [1, 3, 11])
+@pytest.mark.parametrize("team_size", [1, 3])  # 11 v 11: tests/football_env/test_memory.py
 def test_other_team_sizes(team_size):
     env = football_env.parallel_env(team_size=team_size, time_limit=0.3)
     obs, _ = env.reset(seed=0)
@@ -59,6 +72,21 @@ def test_boxhead_walker_plays_the_same_game():
     env = football_env.parallel_env(walker="boxhead", time_limit=0.6)
     parallel_api_test(env, num_cycles=10)
     assert env.action_space("home_0").shape[0] == env.game.scene.num_actuators < 56
+
+
+def test_bounded_keys_have_finite_documented_bounds():
+    env = football_env.parallel_env(walker_version="2020")
+    space = env.observation_space("home_0")
+    for key in ("prev_action", "actuator_activation", "world_zaxis"):
+        assert (space[key].low == -1).all() and (space[key].high == 1).all(), key
+    assert (space["opponents"].low[:, 6:15] == -1).all()
+    assert np.isinf(space["opponents"].low[:, :6]).all()
+    assert np.isinf(space["joints_vel"].low).all()
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        obs, *_ = env.step({a: rng.uniform(-3, 3, 56) for a in env.agents})
+        assert all(space.contains(o) for o in obs.values())
 
 
 def test_flat_observations():

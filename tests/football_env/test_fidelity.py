@@ -22,7 +22,7 @@ def test_same_state_and_actions_give_dm_controls_trajectory(version):
     reference.reset()
     physics = reference.physics
     ours = football_env.parallel_env(walker_version=version, pitch_half_size=SIZE,
-                                     arena_frame="dm_control")
+                                     arena_frame="dm_control", others_end_effectors=True)
     ours.reset(seed=0)
     data = ours.game.scene.data
     data.qpos[:], data.qvel[:], data.act[:] = physics.data.qpos, physics.data.qvel, physics.data.act
@@ -45,7 +45,7 @@ def test_same_state_and_actions_give_dm_controls_trajectory(version):
         for key, prefix in (("teammates", "teammate"), ("opponents", "opponent")):
             for row, values in enumerate(ours_obs[key][player]):
                 features = ("ego_position", "ego_linear_velocity", "ego_orientation",
-                            "ego_end_effectors_pos")
+                            "ego_end_effectors_pos", "end_effectors_pos")  # the last: opt-in
                 expected = np.concatenate(
                     [np.ravel(theirs[player][f"{prefix}_{row}_{f}"]) for f in features])
                 np.testing.assert_allclose(values, expected, rtol=1e-5, atol=1e-5)

@@ -1,0 +1,64 @@
+"""Memory: MuJoCo's arena sized for the team size (11 v 11 neither warns nor takes
+gigabytes), and envs freed when dropped (the suite's processes stay small)."""
+
+from __future__ import annotations
+
+import gc
+import weakref
+
+import mujoco
+import numpy as np
+import pytest
+
+import football_env
+from football_env.scene import arena_bytes
+
+
+def _warnings(data) -> dict[str, int]:
+    return {mujoco.mjtWarning(i).name: data.warning[i].number
+            for i in range(len(data.warning)) if data.warning[i].number}
+
+
+def test_a_dropped_env_is_freed():
+    """``functools.cache`` on ``observation_space`` used to keep every env alive."""
+    env = football_env.parallel_env(team_size=1, time_limit=0.3)
+    env.observation_space("home_0"), env.action_space("away_0")
+    env.reset(seed=0)
+    ref = weakref.ref(env)
+    del env
+    gc.collect()
+    assert ref() is None
+
+
+def test_eleven_a_side_builds_and_plays_without_arena_warnings():
+    env = football_env.parallel_env(team_size=11, time_limit=0.3)
+    model, data = env.game.scene.model, env.game.scene.data
+    assert model.narena == arena_bytes(22) < 100 * 2**20  # dm_control's sizes: 5.4 GB
+    obs, _ = env.reset(seed=0)
+    assert obs["home_0"]["opponents"].shape == (11, 27)
+    assert obs["home_0"]["teammates"].shape == (10, 27)
+    env.step({a: env.action_space(a).sample() for a in env.agents})
+    assert _warnings(data) == {}
+
+
+@pytest.mark.slow
+def test_an_eleven_a_side_scrum_fits_the_arena():
+    """All 22 players packed around the ball (rings 0.45 to 1.8 m), random actions: the
+    measured worst case is about 15 MB of arena and stack (``docs/observations.md``)."""
+    env = football_env.parallel_env(team_size=11, pitch_half_size=(40.0, 30.0), time_limit=5.0)
+    scene, rng = env.game.scene, np.random.default_rng(0)
+    env.reset(seed=0)
+    k = 0
+    for radius, count in ((0.45, 6), (0.9, 12), (1.35, 18)):
+        for j in range(count):
+            if k < scene.num_players:
+                angle = 2 * np.pi * j / count
+                scene.place_walker(k, radius * np.cos(angle), radius * np.sin(angle),
+                                   rng.uniform(-np.pi, np.pi))
+                k += 1
+    scene.place_ball((0.0, 0.0, 0.0))
+    mujoco.mj_forward(scene.model, scene.data)
+    for _ in range(100):
+        env.step({a: rng.uniform(-1, 1, 56) for a in env.agents})
+    assert _warnings(scene.data) == {}
+    assert scene.data.maxuse_arena + scene.data.maxuse_stack < scene.model.narena / 2
