@@ -374,12 +374,16 @@ class FootballSelfPlayVectorEnv(_Autoreset):
               options: dict | None = None) -> tuple[Any, dict[str, Any]]:
         n = self.num_envs
         mask, placement = self._reset_options(options)
-        seeds = seed_list(seed, n)
-        self.batch.seed([s if m else None for s, m in zip(seeds, mask)])
+        seeds = [s if m else None for s, m in zip(seed_list(seed, n), mask)]
+        self._seed(seeds)
         self.batch.run(mask, np.zeros(n, bool), None, placement)
         self._needs_reset[mask] = False
         self._started = True
         return self._observations(), self._infos(mask)
+
+    def _seed(self, seeds: list[int | None]) -> None:
+        """Seeds the matches about to reset (None: keep their generator going)."""
+        self.batch.seed(seeds)
 
     def _reset_options(self, options: dict | None) -> tuple[np.ndarray, dict | None]:
         """(reset mask, checked kick-off placement), validated before anything changes."""
@@ -509,13 +513,11 @@ class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
-    def reset(self, *, seed: int | Sequence[int | None] | None = None,
-              options: dict | None = None):
-        mask, _ = self._reset_options(options)
-        for j, s in enumerate(seed_list(seed, self.num_envs)):
-            if s is not None and mask[j]:  # FootballSingleAgentEnv.reset: policies use s + 1
+    def _seed(self, seeds: list[int | None]) -> None:
+        super()._seed(seeds)
+        for j, s in enumerate(seeds):
+            if s is not None:  # FootballSingleAgentEnv.reset: the others' policies use s + 1
                 self._policy_rngs[j] = np.random.default_rng(s + 1)
-        return super().reset(seed=seed, options=options)
 
     def step(self, actions):
         b = self.batch
