@@ -503,9 +503,11 @@ class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
         self.render_mode = None
         template = self.batch.games[0]
         dict_space = template.observations.space()
-        if self.flatten_observations:
-            size = sum(int(np.prod(s.shape)) for s in dict_space.spaces.values())
-            self.single_observation_space = spaces.Box(-np.inf, np.inf, (size,), np.float32)
+        if self.flatten_observations:  # as FootballParallelEnv flattens it
+            boxes = [dict_space[k] for k in self.observation_keys]
+            self.single_observation_space = spaces.Box(
+                np.concatenate([b.low.ravel() for b in boxes]),
+                np.concatenate([b.high.ravel() for b in boxes]), dtype=np.float32)
         else:
             self.single_observation_space = dict_space
         self.single_action_space = spaces.Box(-1.0, 1.0, (self.batch.num_actuators,),

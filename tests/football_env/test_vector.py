@@ -76,6 +76,8 @@ def test_football_vector_env_equals_sync_vector_env_of_single_envs(mode):
     assert isinstance(vector, FootballVectorEnv)
     reference = gym.vector.SyncVectorEnv(
         [lambda: gym.make("HumanoidFootball-v0", **KWARGS) for _ in range(3)], autoreset_mode=mode)
+    assert vector.single_observation_space == reference.single_observation_space
+    assert vector.observation_space == reference.observation_space
     seen = run_both(vector, reference, steps=26)
     assert seen["goals"] and seen["ends"] >= 3  # the comparison covered goals and autoresets
     vector.close()
@@ -87,6 +89,8 @@ def test_autoreset_disabled_needs_masked_reset_and_matches_sync_flattened():
     vector = FootballVectorEnv(2, num_threads=1, autoreset_mode=mode, **kwargs)
     reference = gym.vector.SyncVectorEnv(
         [lambda: gym.make("HumanoidFootball-v0", **kwargs) for _ in range(2)], autoreset_mode=mode)
+    assert vector.single_observation_space == reference.single_observation_space
+    assert vector.action_space == reference.action_space
     assert_same(vector.reset(seed=1), reference.reset(seed=1))
     actions = np.zeros(vector.action_space.shape, np.float32)
     for _ in range(3):
