@@ -10,10 +10,9 @@ goal and touch checks, then the observations), so every match follows exactly th
 trajectory of a single env with the same seed. ``mj_step1`` / ``mj_step2`` release
 the GIL, so the physics of different matches runs on different cores while the
 Python of one match overlaps the physics of others. (``mujoco.rollout`` also steps
-many ``MjData`` in native threads, but as open-loop ``mj_step`` sequences: it could
-not check goals and touches after every substep, nor keep dm_control's
-``mj_step2`` / ``mj_step1`` order, so it would change the results;
-``benchmarks/env_speed.py`` measures both.) The Python of a match step (rewards,
+many ``MjData`` in native threads, but as open-loop ``mj_step`` sequences returning
+states and sensors: it cannot check goals and touches (contacts) after every
+substep, so it would change the game; ``benchmarks/env_speed.py`` measures both.) The Python of a match step (rewards,
 observations, events: about a fifth of it) holds the GIL, so one process scales until
 the Python of all its matches fills one core (about five cores at today's costs); on
 bigger machines run one such process per group of cores.
