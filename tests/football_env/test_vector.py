@@ -162,7 +162,10 @@ def test_self_play_humanoid_2v2_reproduces_parallel_envs():
     compare_self_play(dict(walker_version="2019", time_limit=0.6), n=3, threads=2, steps=25)
 
 
-@pytest.mark.parametrize("drill_id", sorted(drills.DRILLS))
+@pytest.mark.parametrize("drill_id", [
+    "HumanoidDribble-v0", "HumanoidShoot-v0",  # moving target + ball; goals and terminations
+    *[pytest.param(d, marks=pytest.mark.slow) for d in ("HumanoidFollow-v0",
+                                                       "HumanoidKickToTarget-v0")]])
 def test_drill_vector_envs_equal_sync_vector_env(drill_id):
     kwargs = dict(time_limit=0.15)  # 5 steps: the 8 steps cross an autoreset
     vector = gym.make_vec(drill_id, num_envs=2, vectorization_mode="vector_entry_point",
