@@ -34,7 +34,8 @@ def paper_decoder(folder: Path) -> Path:
     sizes = [int(np.prod(env.observation_space("home_0")[k].shape)) for k in keys]
     model = NPMP(sum(sizes), 855, 56)
     path = folder / "decoder.safetensors"
-    save_decoder(model, path, decoder_metadata(model, keys, sizes, "2020", 0.03))
+    save_decoder(model, path, decoder_metadata(model, keys, sizes, env.walker_version,
+                                               env.control_timestep))
     return path
 
 

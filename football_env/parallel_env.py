@@ -57,6 +57,9 @@ from football_env.render import MatchRenderer
 from football_env.rewards import CHANNELS
 from football_env.validation import check_action
 
+#: ``FootballGame`` goal flag (+1 home scored, -1 away, 0 none) -> info ``goal_team``.
+_GOAL_TEAM = {0: -1, 1: 0, -1: 1}
+
 
 def _frozen(array: np.ndarray) -> np.ndarray:
     array.flags.writeable = False
@@ -228,7 +231,7 @@ class FootballParallelEnv(ParallelEnv):
             "physics_unstable": outcome.unstable,
             "touches": _frozen(outcome.touch),
             "possession": -1 if possessor < 0 else int(self.game.scene.player_team[possessor]),
-            "goal_team": {0: -1, 1: 0, -1: 1}[outcome.goal],
+            "goal_team": _GOAL_TEAM[outcome.goal],
             "goal_scorer": int(outcome.scorer),
         }
         names = list(channels)

@@ -15,16 +15,22 @@ import football_env
 # * Gymnasium's check_env warns about infinite Box bounds: positions, velocities and
 #   accelerations have no finite bound (the bounded keys have theirs, see
 #   ``ObservationBuilder.bounds``).
+#   PettingZoo's api_test also says a Dict "probably should be" a Box or Discrete.
+# * Both API tests reset with the made-up ``options={"options": 1}``, which the env
+#   ignores with a warning (placement keys are ``ball_pos``, ``player_pos``,
+#   ``player_yaw``).
 DICT_OBSERVATION = "ignore:Observation is not a NumPy array"
-UNBOUNDED = "ignore:A Box observation space (minimum|maximum) value is"
+NOT_BOX = "ignore:Observation space for each agent probably should be"
+MADE_UP_OPTIONS = "ignore:reset options \\['options'\\] ignored"
+UNBOUNDED = "ignore:.*A Box observation space (minimum|maximum) value is"
 
 
-@pytest.mark.filterwarnings(DICT_OBSERVATION)
+@pytest.mark.filterwarnings(DICT_OBSERVATION, MADE_UP_OPTIONS)
 def test_parallel_api():
     parallel_api_test(football_env.parallel_env(time_limit=0.6), num_cycles=30)
 
 
-@pytest.mark.filterwarnings(DICT_OBSERVATION)
+@pytest.mark.filterwarnings(DICT_OBSERVATION, NOT_BOX, MADE_UP_OPTIONS)
 def test_aec_api():
     api_test(football_env.env(time_limit=0.6), num_cycles=15)
 
@@ -68,6 +74,7 @@ def test_team_size_validated():
         football_env.parallel_env(team_size=12)
 
 
+@pytest.mark.filterwarnings(DICT_OBSERVATION, MADE_UP_OPTIONS)
 def test_boxhead_walker_plays_the_same_game():
     env = football_env.parallel_env(walker="boxhead", time_limit=0.6)
     parallel_api_test(env, num_cycles=10)

@@ -24,7 +24,7 @@ def _proprio_layout():
     return keys, [int(np.prod(space[k].shape)) for k in keys]
 
 
-def make_decoder(tmp_path, walker_version="2020", control_timestep=0.03, name="decoder"):
+def make_decoder(tmp_path, walker_version="2019", control_timestep=0.03, name="decoder"):
     from baselines.npmp.export import decoder_metadata, save_decoder
     from baselines.npmp.model import NPMP
 
@@ -42,7 +42,7 @@ def test_decoder_file_matches_torch(tmp_path):
     path, model = make_decoder(tmp_path)
     decoder = NPMPDecoder.load(path)
     meta = json.loads(path.with_suffix(".json").read_text())
-    assert meta["latent_size"] == 60 and meta["walker_version"] == "2020"
+    assert meta["latent_size"] == 60 and meta["walker_version"] == "2019"  # the env default
     assert decoder.metadata == meta
     rng = np.random.default_rng(0)
     x = rng.standard_normal((3, sum(decoder.proprio_sizes))).astype(np.float32)
@@ -101,8 +101,8 @@ def test_parallel_wrapper_batches_all_agents(tmp_path, monkeypatch):
 
 
 def test_refuses_mismatched_metadata(tmp_path):
-    wrong_walker, _ = make_decoder(tmp_path, walker_version="2019", name="w")
-    with pytest.raises(ValueError, match="walker version '2019'"):
+    wrong_walker, _ = make_decoder(tmp_path, walker_version="2020", name="w")
+    with pytest.raises(ValueError, match="walker version '2020'"):
         NPMPLatentAction(gym.make("HumanoidFollow-v0"), wrong_walker)
     wrong_dt, _ = make_decoder(tmp_path, control_timestep=0.025, name="dt")
     with pytest.raises(ValueError, match="control timestep"):
