@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from football_env import constants
 from football_env.scene import Scene
+from football_env.validation import check_choice
 
 #: Egocentric arena points in dm_control's clockwise order, as seen by the home
 #: team (names are relative to a player facing the opponent goal).
@@ -35,6 +36,9 @@ BALL_KEYS = ("ball_ego_position", "ball_ego_linear_velocity", "ball_ego_angular_
 OTHER_PLAYER_FEATURES = ("ego_position", "ego_linear_velocity", "ego_orientation",
                          "ego_end_effectors_pos")
 PLAYER_KEYS = ("teammates", "opponents")
+#: Keys whose every entry lies in [-1, 1]: the previous (clipped) action, the V2020
+#: actuator filter's state (a running average of actions) and a unit axis.
+UNIT_KEYS = ("prev_action", "actuator_activation", "world_zaxis")
 ARENA_FRAMES = ("heading", "dm_control")
 
 
@@ -73,12 +77,17 @@ class ObservationBuilder:
         determined as the paper says (Section 2 footnote). "dm_control": dm_control's
         ``xy @ xmat[:2, :2]``, which for the Y-up CMU root mixes the lateral offset
         with a lean-scaled forward offset.
+      others_end_effectors: append to each ``teammates`` / ``opponents`` row the other
+        player's own ``end_effectors_pos`` (12 columns, in *its* root frame), the
+        ``{prefix}_end_effectors_pos`` observable dm_control adds (humanoids only).
     """
 
     def __init__(self, scene: Scene, include_others: bool = True, include_arena: bool = True,
-                 arena_frame: str = "heading"):
-        if arena_frame not in ARENA_FRAMES:
-            raise ValueError(f"arena_frame must be one of {ARENA_FRAMES}, got {arena_frame!r}")
+                 arena_frame: str = "heading", others_end_effectors: bool = False):
+        check_choice("arena_frame", arena_frame, ARENA_FRAMES)
+        if others_end_effectors and scene.walker_kind != "humanoid":
+            raise ValueError("others_end_effectors needs walker='humanoid' (the BoxHead has "
+                             "no end effectors)")
         self.arena_frame = arena_frame
         self.scene = scene
         self.include_others = include_others
@@ -96,14 +105,20 @@ class ObservationBuilder:
                                 if scene.walker_kind == "humanoid" else None)
         self._others_idx: dict[str, np.ndarray] = {}
         if include_others:
+            team = scene.player_team
             for key, prefix in (("teammates", "teammate"), ("opponents", "opponent")):
                 rows = []
                 for i in range(n):
+                    # dm_control numbers the others of each kind in player order
+                    others = [j for j in range(n)
+                              if j != i and (team[j] == team[i]) == (key == "teammates")]
                     k = 0
                     player_rows = []
                     while f"{prefix}_{k}_ego_position" in index[i]:
-                        player_rows.append(np.concatenate(
-                            [index[i][f"{prefix}_{k}_{f}"] for f in OTHER_PLAYER_FEATURES]))
+                        parts = [index[i][f"{prefix}_{k}_{f}"] for f in OTHER_PLAYER_FEATURES]
+                        if others_end_effectors:
+                            parts.append(index[others[k]]["end_effectors_pos"])
+                        player_rows.append(np.concatenate(parts))
                         k += 1
                     rows.append(player_rows)
                 counts = {len(r) for r in rows}
@@ -125,14 +140,33 @@ class ObservationBuilder:
         self.prev_action = np.zeros((n, scene.num_actuators))
         self._arena_dims = [(k, 3 if k.endswith("_mid") else 2) for k in ARENA_KEYS]
         self._flat_points = np.array([dim == 2 for _, dim in self._arena_dims])
+        #: (key, 2-d?, index among the 2-d or the 3-d points) in ``ARENA_KEYS`` order.
+        self._arena_slots = [(key, bool(flat), int(np.sum(self._flat_points[:i] == flat)))
+                             for i, (key, flat) in enumerate(zip(ARENA_KEYS, self._flat_points))]
+        self._split_cache: tuple | None = None
         self._arena_cache: tuple | None = None
 
     # ------------------------------------------------------------------ spaces
     def space(self) -> spaces.Dict:
-        """The Dict observation space of one player (all players share it)."""
+        """The Dict observation space of one player (all players share it).
+
+        Bounds are finite where the value is bounded by construction (``bounds``), else
+        infinite (positions, velocities, accelerations, angles past soft joint limits).
+        """
         sample = self.build()
-        return spaces.Dict({k: spaces.Box(-np.inf, np.inf, v.shape[1:], np.float32)
+        return spaces.Dict({k: spaces.Box(*self.bounds(k, v.shape[1:]), v.shape[1:], np.float32)
                             for k, v in sample.items()})
+
+    def bounds(self, key: str, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of one key: [-1, 1] for clipped actions, filtered actuator targets
+        and unit axes (``world_zaxis``, the other players' ``ego_orientation`` columns),
+        infinite elsewhere."""
+        low, high = np.full(shape, -np.inf, np.float32), np.full(shape, np.inf, np.float32)
+        if key in UNIT_KEYS:
+            low[:], high[:] = -1.0, 1.0
+        elif key in PLAYER_KEYS:
+            low[..., 6:15], high[..., 6:15] = -1.0, 1.0  # ego_orientation: three unit axes
+        return low, high
 
     # ------------------------------------------------------------------- build
     def build(self) -> dict[str, np.ndarray]:
@@ -179,21 +213,20 @@ class ObservationBuilder:
 
     def _arena(self, pos: np.ndarray, xmat: np.ndarray) -> dict[str, np.ndarray]:
         """Goal mids egocentrically in 3-d; corners in 2-d (heading or dm_control frame)."""
-        delta = self._arena_points() - pos[:, None, :]
-        mids = to_egocentric(delta[:, ~self._flat_points], xmat)
+        points = self._arena_points()
+        if self._split_cache is None or self._split_cache[0] is not points:
+            self._split_cache = (points, points[:, ~self._flat_points],
+                                 points[:, self._flat_points, :2])
+        _, mid_points, flat_points = self._split_cache
+        mids = to_egocentric(mid_points - pos[:, None, :], xmat)
+        delta = flat_points - pos[:, None, :2]
         if self.arena_frame == "heading":
             forward = xmat[:, :2, self.scene.forward_axis]
             forward = forward / (np.sqrt(np.einsum("nd,nd->n", forward, forward))[:, None] + 1e-9)
             heading = np.empty((len(pos), 2, 2))  # columns: forward, left
             heading[:, :, 0] = forward
             heading[:, 0, 1], heading[:, 1, 1] = -forward[:, 1], forward[:, 0]
-            flat = to_egocentric(delta[:, self._flat_points, :2], heading)
+            flat = to_egocentric(delta, heading)
         else:
-            flat = to_egocentric(delta[:, self._flat_points, :2], xmat)
-        out, k_flat, k_mid = {}, 0, 0
-        for key, dim in self._arena_dims:
-            if dim == 2:
-                out[key], k_flat = flat[:, k_flat], k_flat + 1
-            else:
-                out[key], k_mid = mids[:, k_mid], k_mid + 1
-        return out
+            flat = to_egocentric(delta, xmat)
+        return {key: (flat if is_flat else mids)[:, k] for key, is_flat, k in self._arena_slots}

@@ -20,6 +20,9 @@ Definitions follow dm_control's soccer statistics observables where they exist
 * ``vel_ball_to_teammate_after_kick`` (ablation): while the player is the last to
   have touched the ball, the ball velocity projected on the unit vector from the
   ball to the player's nearest teammate (m/s); 0 otherwise or without teammates.
+* ``match_result``: on the episode's last step +1 / -1 / 0 when the player's team wins /
+  loses / draws on the score at that moment, else 0 (Section 3 "Football task": the game
+  reward includes the match result on the terminal state; the league's payoffs use it).
 """
 
 from __future__ import annotations
@@ -36,13 +39,20 @@ CHANNELS = (
     "velocity_player_to_ball",
     "territory",
     "vel_ball_to_teammate_after_kick",
+    "match_result",
 )
 #: Grid resolution (points per axis) of the ``territory`` channel.
 TERRITORY_GRID = 16
 
 
+def _norm(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v, axis=-1, keepdims=True)`` of a float array, without its checks
+    (the same operations, so the same bits)."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=True))
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / (np.linalg.norm(v, axis=-1, keepdims=True) + 1e-7)
+    return v / (_norm(v) + 1e-7)
 
 
 def velocity_to_target(pos_xy: np.ndarray, vel_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
@@ -59,9 +69,10 @@ def field_grid(half_length: float, half_width: float, grid: int = TERRITORY_GRID
 
 def territory(player_xy: np.ndarray, team: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Per-team share (2,) of the ``points`` whose closest player is on that team."""
-    delta = points[:, None, :] - player_xy[None, :, :]
-    owner = team[np.argmin(np.einsum("pnd,pnd->pn", delta, delta), axis=1)]
-    home = float(np.mean(owner == 0))
+    dx = points[:, 0:1] - player_xy[:, 0]
+    dy = points[:, 1:2] - player_xy[:, 1]
+    owner = team[np.argmin(dx * dx + dy * dy, axis=1)]
+    home = np.count_nonzero(owner == 0) / len(owner)
     return np.array([home, 1.0 - home])
 
 
@@ -75,6 +86,8 @@ class RewardChannels:
         self._same_team = team[:, None] == team[None, :]
         self._teammate = self._same_team & ~np.eye(n, dtype=bool)
         self._team_sign = np.where(team == 0, 1, -1)
+        self._has_teammate = self._teammate.any(axis=1)
+        self._mates = [np.flatnonzero(row) for row in self._teammate]
         self._index = np.arange(n)
         self._pitch_cache: tuple | None = None  # (pitch, field grid, opponent goal per player)
 
@@ -85,12 +98,14 @@ class RewardChannels:
             self._pitch_cache = (s.pitch, grid, s.goal_centres()[1 - s.player_team])
         return self._pitch_cache[1], self._pitch_cache[2]
 
-    def compute(self, goal: int, last_touch: int) -> dict[str, np.ndarray]:
+    def compute(self, goal: int, last_touch: int,
+                final_score: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Channels as {name: (n,)} for a step whose goal flag is ``goal``.
 
         Args:
           goal: +1 home scored this step, -1 away scored, 0 no goal.
           last_touch: index of the player who last touched the ball, or -1.
+          final_score: (home, away) goals when this step ends the episode, else None.
         """
         s, d = self.scene, self.scene.data
         team = s.player_team
@@ -99,8 +114,7 @@ class RewardChannels:
         ball_vel = s.ball_vel()
         pos = d.xpos[s.root_body]
         vel = d.cvel[s.root_body, 3:]
-        scored = (goal * self._team_sign) > 0
-        conceded = (goal * self._team_sign) < 0
+        signed = goal * self._team_sign
         to_ball = velocity_to_target(pos[:, :2], vel[:, :2], ball[None, :2])
         offset = ball[None] - pos
         dist = np.einsum("nd,nd->n", offset, offset)
@@ -109,16 +123,22 @@ class RewardChannels:
         ball_to_goal = _unit(target_goal - ball[None]) @ ball_vel
         share = territory(pos[:, :2], team, grid)
         after_kick = np.zeros(len(team))
-        if last_touch >= 0 and self._teammate[last_touch].any():
-            mates = np.flatnonzero(self._teammate[last_touch])
-            nearest = mates[np.argmin(np.linalg.norm(pos[mates] - ball[None], axis=1))]
+        if last_touch >= 0 and self._has_teammate[last_touch]:
+            mates = self._mates[last_touch]
+            nearest = mates[np.argmin(_norm(pos[mates] - ball[None])[:, 0])]
             after_kick[last_touch] = float(np.dot(_unit(pos[nearest] - ball), ball_vel))
         return {
-            "scoring": scored.astype(float),
-            "conceding": np.where(conceded, -1.0, 0.0),
+            "scoring": (signed > 0).astype(float),
+            "conceding": np.where(signed < 0, -1.0, 0.0),
             "closest_velocity_to_ball": np.where(closest, to_ball, 0.0),
             "velocity_ball_to_goal": ball_to_goal,
             "velocity_player_to_ball": to_ball,
             "territory": share[team],
             "vel_ball_to_teammate_after_kick": after_kick,
+            "match_result": (self.match_result(final_score) if final_score is not None
+                             else np.zeros(len(team))),
         }
+
+    def match_result(self, score: np.ndarray) -> np.ndarray:
+        """(n,) +1 / -1 / 0: each player's team wins / loses / draws on ``score`` (home, away)."""
+        return float(np.sign(score[0] - score[1])) * self._team_sign.astype(float)

@@ -5,7 +5,8 @@ with ``field_box=True``, ``regulation_soccer_ball``, soccer ``Humanoid`` /
 ``BoxHead``, ``MultiturnTask``, which also adds dm_control's egocentric
 sensors) and compiled once. Everything per episode (pitch size, wall, field-box
 and goal placement, initial poses) is written into ``model`` / ``data`` in
-place: a reset never recompiles (see ``../shared/DESIGN.md``, "Speed").
+place: a reset never recompiles (compiling takes seconds, a reset in place
+well under a millisecond).
 
 The hot path only touches the raw ``mujoco.MjModel`` / ``mujoco.MjData`` and
 the index arrays computed here.
@@ -14,6 +15,8 @@ the index arrays computed here.
 from __future__ import annotations
 
 import colorsys
+import copy
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -25,7 +28,8 @@ from dm_control.locomotion.soccer import pitch as dm_pitch
 from dm_control.locomotion.soccer import team as dm_team
 
 from football_env import constants
-from football_env.walkers import make_walker
+from football_env.validation import check_choice, check_pitch_half_size, check_timesteps
+from football_env.walkers import WALKER_KINDS, WALKER_VERSIONS, make_walker
 
 # Bodies whose ground contact does not count as a fall: the tibia and below
 # (appendix "Behavior Statistics": fallen = a body part above the tibia touches
@@ -35,6 +39,16 @@ _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 #: MuJoCo warnings that mean the simulation blew up.
 INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+_INSTABILITY_INDEX = np.array([int(w) for w in INSTABILITY_WARNINGS])
+#: The ``MjModel`` fields of the pitch that the simulation reads (the others are visuals).
+_PHYSICS_PITCH_FIELDS = ("body_pos", "geom_size", "geom_aabb", "geom_rbound")
+
+
+class _ModelSlot:
+    """Which scene's pitch a (possibly shared) ``MjModel`` currently holds."""
+
+    def __init__(self, owner: Scene):
+        self.owner = owner
 
 
 @dataclass(frozen=True)
@@ -77,6 +91,19 @@ def half_size_from_area(area: float) -> tuple[float, float]:
     return float(length), float(width)
 
 
+#: MuJoCo arena (bytes) per player and for the rest of the scene: a measured worst case
+#: with margin (``docs/observations.md``, "Memory"). The arena holds contacts,
+#: constraints and the solver's work space; dm_control's njmax / nconmax defaults
+#: (400 / 200 per player) make MuJoCo reserve dense matrices instead (5.4 GB for 11 v 11).
+ARENA_BYTES_PER_PLAYER = 2 << 20
+ARENA_BASE_BYTES = 16 << 20
+
+
+def arena_bytes(num_players: int) -> int:
+    """MuJoCo ``<size memory>`` for a scene of ``num_players`` walkers."""
+    return ARENA_BASE_BYTES + ARENA_BYTES_PER_PLAYER * num_players
+
+
 def _isolate_geom(worldbody, geom, name: str):
     """Moves a world geom into its own static body so it can be moved in place.
 
@@ -106,12 +133,16 @@ class Scene:
         num_home: int,
         num_away: int,
         walker: str = "humanoid",
-        walker_version: str = "2020",
+        walker_version: str = "2019",
         physics_timestep: float = constants.PHYSICS_TIMESTEP,
         control_timestep: float = constants.CONTROL_TIMESTEP,
     ):
         if num_home < 0 or num_away < 0 or num_home + num_away < 1:
             raise ValueError(f"need at least one player, got {num_home} home, {num_away} away")
+        check_choice("walker", walker, WALKER_KINDS)
+        if walker == "humanoid":
+            check_choice("walker_version", walker_version, WALKER_VERSIONS)
+        physics_timestep, control_timestep = check_timesteps(physics_timestep, control_timestep)
         self.num_home, self.num_away = num_home, num_away
         self.num_players = num_home + num_away
         self.walker_kind = walker
@@ -133,6 +164,17 @@ class Scene:
         )
         root = task.root_entity.mjcf_model
         root.option.timestep = physics_timestep
+        # MuJoCo's arena sized for this scene instead of dm_control's per-player njmax /
+        # nconmax, whose dense-solver estimate allocates gigabytes for 11 v 11 (see
+        # ``arena_bytes``); MuJoCo then bounds contacts and constraints by memory alone.
+        root.size.njmax = None
+        root.size.nconmax = None
+        root.size.memory = str(arena_bytes(self.num_players))
+        # dm_control's Physics runs a forward pass at build with every walker at the
+        # origin: a pile-up of them all, beyond any arena sized for play (11 v 11 warned
+        # mjWARN_CNSTRFULL). Contacts are off for that pass only; moving the walkers apart
+        # instead would change MuJoCo's qpos0-dependent constants and the trajectories.
+        root.option.flag.contact = "disable"
         worldbody = root.worldbody
         wall_bodies = [_isolate_geom(worldbody, g, f"hoarding_wall_{i}")
                        for i, g in enumerate(arena._walls)]
@@ -142,16 +184,45 @@ class Scene:
         self._physics = physics  # keeps dm_control's binding alive for index lookups
         self.model: mujoco.MjModel = physics.model.ptr
         self.data: mujoco.MjData = physics.data.ptr
+        self.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.physics_timestep = physics_timestep
         self.control_timestep = control_timestep
         self.n_substeps = int(round(control_timestep / physics_timestep))
-        if self.n_substeps < 1 or abs(self.n_substeps * physics_timestep - control_timestep) > 1e-9:
-            raise ValueError(
-                f"control_timestep ({control_timestep}) must be a positive multiple of "
-                f"physics_timestep ({physics_timestep})"
-            )
         self._index(physics, arena, ball, walkers, wall_bodies, box_bodies)
         self.pitch = PitchGeometry(*constants.BUILD_HALF_SIZE)
+        self._slot = _ModelSlot(self)
+        self._record_pitch()
+
+    # ----------------------------------------------------------------- replicas
+    def replica(self, share_model: bool = False) -> Scene:
+        """Another scene of the same composition, without recompiling: its own ``MjData``
+        on a copy of this compiled model or, with ``share_model``, on this very model.
+
+        Scenes sharing a model must be simulated one at a time (e.g. by one thread):
+        each keeps its own pitch (the model rows ``set_pitch`` writes) and writes it
+        back into the model before it simulates (``activate``), so a replica steps
+        bit-identically to a scene compiled on its own (``football_env.vector``).
+        """
+        new = copy.copy(self)  # shares the read-only index arrays
+        if not share_model:
+            new.model = copy.copy(self.model)
+            new._slot = _ModelSlot(new)
+        new.data = mujoco.MjData(new.model)
+        new.set_pitch(self.pitch.half_length, self.pitch.half_width)
+        return new
+
+    def activate(self) -> None:
+        """Writes this scene's pitch into its model if another scene sharing the model
+        wrote its own since (a no-op for a scene with a model of its own). Only the rows
+        the simulation reads (walls, field box, goals, ground) are written: render a
+        scene that shares its model only after ``set_pitch``."""
+        if self._slot.owner is self:
+            return
+        m = self.model
+        for field in _PHYSICS_PITCH_FIELDS:
+            rows, values = self._pitch_patch[field]
+            getattr(m, field)[rows] = values
+        self._slot.owner = self
 
     # ------------------------------------------------------------------ indices
     def _index(self, physics, arena, ball, walkers, wall_bodies, box_bodies) -> None:
@@ -291,11 +362,8 @@ class Scene:
         ground, the perimeter and hoarding visuals and the lights, without
         recompiling.
         """
-        depth, half_goal, _ = constants.GOAL_SIZE
-        if not (half_length > 2 * depth + 1 and half_width > half_goal + 2 * depth):
-            raise ValueError(f"pitch half size ({half_length}, {half_width}) is too small")
+        size = check_pitch_half_size((half_length, half_width), allow_none=False)
         m = self.model
-        size = (float(half_length), float(half_width))
         geometry = PitchGeometry(*size)
         for body, (pos, _) in zip(self.wall_body, dm_pitch._wall_pos_xyaxes(size)):
             m.body_pos[body] = pos
@@ -311,7 +379,27 @@ class Scene:
         m.geom_size[self.ground_geom, :2] = field_half
         self._resize_visuals(size)
         self.pitch = geometry
+        self._slot.owner = self
+        self._record_pitch()
         return geometry
+
+    def _record_pitch(self) -> None:
+        m = self.model
+        self._pitch_patch = {f: (rows, getattr(m, f)[rows].copy())
+                             for f, rows in self._pitch_rows.items()}
+
+    @functools.cached_property
+    def _pitch_rows(self) -> dict[str, np.ndarray]:
+        """The model rows ``set_pitch`` writes, by ``MjModel`` field."""
+        geoms = np.concatenate([self.box_geom, [self.ground_geom], self.perimeter_geom])
+        return {
+            "body_pos": np.concatenate([self.wall_body, self.box_body, self.goal_body]),
+            "geom_size": geoms, "geom_aabb": self.box_geom, "geom_rbound": self.box_geom,
+            "geom_pos": self.perimeter_geom, "site_pos": self.hoarding_site,
+            "site_size": self.hoarding_site, "site_rgba": self.hoarding_site,
+            "light_pos": self.light_ids, "light_dir": self.light_ids,
+            "cam_fovy": np.array([self.top_camera]),
+        }
 
     def _resize_visuals(self, size: tuple[float, float]) -> None:
         """Perimeter planes, hoarding boxes, lights and top camera (dm_control ``Pitch``)."""
@@ -387,6 +475,17 @@ class Scene:
         if self.actuator_act is not None:
             d.act[self.actuator_act[i]] = 0.0
 
+    def walker_yaw(self, i: int) -> float:
+        """Heading (rad) that ``place_walker`` gave walker ``i`` (inverse of its yaw)."""
+        adr = self.root_qpos[i]
+        if not self.free_root:
+            return float(-self.data.qpos[self.steer_qpos[i]] - np.pi / 2)
+        inverse = np.empty(4)
+        mujoco.mju_negQuat(inverse, self.upright_quat)
+        turn = np.empty(4)
+        mujoco.mju_mulQuat(turn, self.data.qpos[adr + 3:adr + 7], inverse)
+        return float(2.0 * np.arctan2(turn[3], turn[0]))
+
     def place_ball(self, pos, vel=(0.0, 0.0, 0.0)) -> None:
         d = self.data
         d.qpos[self.ball_qpos:self.ball_qpos + 3] = pos
@@ -418,21 +517,24 @@ class Scene:
         is a MuJoCo instability warning (MuJoCo then resets the state) or a
         non-finite state.
         """
+        self.activate()
         m, d = self.model, self.data
-        warnings_before = sum(d.warning[w].number for w in INSTABILITY_WARNINGS)
-        flags = m.opt.disableflags
-        m.opt.disableflags = flags | _SENSORS_OFF
+        warnings_before = int(d.warning.number[_INSTABILITY_INDEX].sum())
+        opt = m.opt
+        flags = opt.disableflags
+        opt.disableflags = flags | _SENSORS_OFF
+        last = self.n_substeps - 1
         try:
             for k in range(self.n_substeps):
-                if k == self.n_substeps - 1:
-                    m.opt.disableflags = flags
+                if k == last:
+                    opt.disableflags = flags
                 mujoco.mj_step2(m, d)
                 mujoco.mj_step1(m, d)
                 if after_substep is not None:
                     after_substep()
         finally:
-            m.opt.disableflags = flags
-        return bool(sum(d.warning[w].number for w in INSTABILITY_WARNINGS) > warnings_before
+            opt.disableflags = flags
+        return bool(int(d.warning.number[_INSTABILITY_INDEX].sum()) > warnings_before
                     or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
 
     def goal_scored(self) -> int:
@@ -440,7 +542,7 @@ class Scene:
         away goal box (home scores), -1 inside the home goal box, else 0."""
         depth, half_goal, height = constants.GOAL_SIZE
         half_length = self.pitch.half_length
-        x, y, z = self.ball_pos()
+        x, y, z = self.data.geom_xpos[self.ball_geom].tolist()
         if abs(y) >= half_goal or not 0.0 < z < 2 * height:
             return 0
         if -half_length < x < -half_length + 2 * depth:
@@ -448,6 +550,11 @@ class Scene:
         if half_length - 2 * depth < x < half_length:
             return 1
         return 0
+
+    def ball_near_goal(self, distance: float) -> bool:
+        """Whether the ball centre is within ``distance`` (m, along the pitch) of a goal box."""
+        x = abs(float(self.data.geom_xpos[self.ball_geom, 0]))
+        return x > self.pitch.half_length - 2 * constants.GOAL_SIZE[0] - distance
 
     # ------------------------------------------------------------------ state
     def ball_pos(self) -> np.ndarray:
