@@ -4,7 +4,7 @@ RLlib's documented PettingZoo integration: ``register_env(name, lambda cfg:
 ParallelPettingZooEnv(football_env.parallel_env(...)))``, one policy per team
 (``policy_mapping_fn``), and, because RLlib's default models take flat Box observations,
 its ``FlattenObservations(multi_agent=True)`` env-to-module connector for football's
-``Dict`` observations. One training iteration with a tiny batch, all local (no remote
+``Dict`` observations, or the env's own ``flatten_observations=True``. One training iteration with a tiny batch, all local (no remote
 env runners or learners), on short matches so that episodes end inside the batch.
 """
 
@@ -40,17 +40,17 @@ def local_ray():
     ray.shutdown()
 
 
-def test_multi_agent_ppo_one_iteration(local_ray):
-    register_env("humanoid_football", lambda config: ParallelPettingZooEnv(
-        football_env.parallel_env(time_limit=TIME_LIMIT)))
+@pytest.mark.parametrize("flatten", ["connector", "env"])
+def test_multi_agent_ppo_one_iteration(local_ray, flatten):
+    name = f"humanoid_football_{flatten}"
+    register_env(name, lambda config: ParallelPettingZooEnv(football_env.parallel_env(
+        time_limit=TIME_LIMIT, flatten_observations=flatten == "env")))
+    runners = {"env_to_module_connector": lambda env, spaces, device: FlattenObservations(
+        multi_agent=True)} if flatten == "connector" else {}
     config = (
         PPOConfig()
-        .environment("humanoid_football")
-        .env_runners(
-            num_env_runners=0,
-            env_to_module_connector=lambda env, spaces, device: FlattenObservations(
-                multi_agent=True),
-        )
+        .environment(name)
+        .env_runners(num_env_runners=0, **runners)
         .learners(num_learners=0)
         .multi_agent(policies={"home", "away"}, policy_mapping_fn=team_policy)
         .training(train_batch_size_per_learner=BATCH, minibatch_size=100, num_epochs=1)
