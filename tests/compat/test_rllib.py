@@ -4,8 +4,9 @@ RLlib's documented PettingZoo integration: ``register_env(name, lambda cfg:
 ParallelPettingZooEnv(football_env.parallel_env(...)))``, one policy per team
 (``policy_mapping_fn``), and, because RLlib's default models take flat Box observations,
 its ``FlattenObservations(multi_agent=True)`` env-to-module connector for football's
-``Dict`` observations, or the env's own ``flatten_observations=True``. One training iteration with a tiny batch, all local (no remote
-env runners or learners), on short matches so that episodes end inside the batch.
+``Dict`` observations, or the env's own ``flatten_observations=True``. One training
+iteration with a tiny batch, all local (no remote env runners or learners), on short
+matches so that episodes end inside the batch.
 """
 
 from __future__ import annotations
