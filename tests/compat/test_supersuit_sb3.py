@@ -44,3 +44,17 @@ def test_markov_vector_env_and_ppo_learn():
         dones_seen += int(dones.sum())
     assert dones_seen == env.num_envs
     env.close()
+
+
+def test_concatenated_copies_play_different_kick_offs():
+    """``concat_vec_envs_v1`` clones one env with cloudpickle, and SB3 resets without a seed
+    (``PPO(seed=...)`` cannot reach SuperSuit's envs). An env that was never seeded must not
+    hand its generator's state to its clones, or every copy replays the same kick-offs and
+    pitch sizes: Gymnasium's convention is to draw the seed at the first unseeded reset."""
+    env = football_env.parallel_env(walker="boxhead", flatten_observations=True)
+    env = ss.pettingzoo_env_to_vec_env_v1(env)
+    env = ss.concat_vec_envs_v1(env, NUM_MATCHES, num_cpus=0, base_class="stable_baselines3")
+    observations = env.reset()
+    first, second = observations[:4], observations[4:]
+    assert not np.array_equal(first, second), "both copies of the match kicked off identically"
+    env.close()
