@@ -39,7 +39,8 @@ def test_pettingzoo_wrapper_check_env_specs_and_rollout():
     env = PettingZooWrapper(env=raw, return_state=True, use_mask=False, seed=0)
     assert env.group_map == {"home": ["home_0", "home_1"], "away": ["away_0", "away_1"]}
     check_env_specs(env, seed=0)
-    rollout = env.rollout(100)
+    torch.manual_seed(0)  # the rollout's random actions
+    rollout = env.rollout(100, break_when_any_done=False)
     assert rollout.batch_size == torch.Size([100])
     for group in env.group_map:
         info = rollout["next", group, "info"]
@@ -56,7 +57,8 @@ def test_pettingzoo_wrapper_check_env_specs_and_rollout():
 def test_gym_env_on_every_drill(env_id):
     env = GymEnv(env_id)  # probes frameskip=1, then builds without it
     check_env_specs(env, seed=0)
-    rollout = env.rollout(10)
+    torch.manual_seed(0)
+    rollout = env.rollout(10, break_when_any_done=False)  # resets a drill that ends
     assert rollout.batch_size == torch.Size([10])
     assert np.isfinite(rollout["next", "reward"].numpy()).all()
     env.close()
