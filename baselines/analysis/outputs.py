@@ -1,0 +1,71 @@
+"""Writing one analysis into a match-report folder: ``NAME.md``, ``NAME.json`` and PNGs.
+
+The knowledge analyses (``cpd``, ``probe``, ``knowledge``, ``prior-kl``) write next to the
+match report's ``report.md`` / ``statistics.json`` / figures, each under its own name, so
+one folder can hold a match report and all analyses of the same agent.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.common.files import atomic_path
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def write_analysis(out_dir: str | Path, name: str, markdown: str, data: Mapping[str, Any]
+                   ) -> Path:
+    """Writes ``out_dir/NAME.md`` and ``out_dir/NAME.json`` (non-finite numbers as null)
+    atomically; returns the Markdown path."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out / f"{name}.json") as tmp:
+        tmp.write_text(json.dumps(_jsonable(data), indent=2))
+    with atomic_path(out / f"{name}.md") as tmp:
+        tmp.write_text(markdown)
+    return out / f"{name}.md"
+
+
+def figure_path(out_dir: str | Path, name: str) -> Path:
+    """Where an analysis figure goes (created folder)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return out / f"{name}.png"
+
+
+def save_figure(fig: Any, path: Path) -> Path:
+    """Saves a matplotlib figure atomically and closes it."""
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+    plt.close(fig)
+    return path
+
+
+def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)

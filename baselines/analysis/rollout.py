@@ -1,0 +1,155 @@
+"""Playing an analysed agent and keeping what the knowledge analyses need.
+
+``play(env, agent, ...)`` plays whole games of a football parallel env: the agent controls
+the home team (one batch row per player, each with its own recurrent state), the away team
+is the agent too (self-play, ``opponent=None``) or a scripted policy of
+``baselines.analysis.policies``. Per recorded row ``t`` (the state after ``t`` steps, as in a
+:class:`Recording`) it keeps each home player's flat observation, the core state, the action
+distribution and the per-channel values after the agent has seen that observation, and
+optionally the distributions of prior policies stepped on the same observations (Section 6.2).
+
+Also the command-line pieces every knowledge command shares (``add_common_arguments``,
+``make_env``, ``open_agent``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from baselines.analysis.agent import (
+    AnalysisAgent,
+    PolicyStep,
+    flatten_observation,
+    load_agent,
+    stack_observations,
+)
+from baselines.analysis.recorder import RecordingBuilder, env_config
+from baselines.analysis.recording import Recording
+from baselines.common.progress import progress
+
+
+@dataclass
+class Rollout:
+    """One game. Arrays are indexed (row t, home player p) with rows as ``recording``'s."""
+
+    recording: Recording
+    players: tuple[int, ...]  # recording indices of the home players (the analysed ones)
+    observations: np.ndarray  # (T, P, F) flat observations (sorted keys)
+    mean: np.ndarray  # (T, P, A)
+    std: np.ndarray  # (T, P, A)
+    core: np.ndarray | None  # (T, P, D)
+    values: np.ndarray | None  # (T, P, K) in ``channels`` order
+    channels: tuple[str, ...] = ()
+    priors: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+
+def _stack_steps(steps: list[PolicyStep], attr: str) -> np.ndarray | None:
+    values = [getattr(s, attr) for s in steps]
+    return None if any(v is None for v in values) else np.stack(values)
+
+
+def play(env: Any, agent: AnalysisAgent, games: int = 1, seed: int = 0,
+         opponent: Callable | None = None, deterministic: bool = False,
+         priors: Mapping[str, AnalysisAgent] | None = None, show_progress: bool = True
+         ) -> list[Rollout]:
+    """Plays ``games`` games (env seeds ``seed + g``); see the module docstring."""
+    agents = list(env.possible_agents)
+    team_size = len(agents) // 2
+    home, away = agents[:team_size], agents[team_size:]
+    controlled = agents if opponent is None else home
+    rng = np.random.default_rng(seed)
+    priors = dict(priors or {})
+    out = []
+    bar = progress(total=games, desc="games", unit="game", disable=not show_progress)
+    for g in range(games):
+        obs, _ = env.reset(seed=seed + g)
+        for i, a in enumerate(agents):
+            env.action_space(a).seed(seed + g + 7919 * i)
+        builder = RecordingBuilder(agents, team_size, env.control_timestep,
+                                   {"env": env_config(env), "seed": seed + g})
+        builder.add(env.match_state(), env.pitch())
+        state = agent.initial_state(len(controlled))
+        prior_states = {k: p.initial_state(team_size) for k, p in priors.items()}
+        steps: list[PolicyStep] = []
+        flat: list[np.ndarray] = []
+        prior_out: dict[str, list[PolicyStep]] = {k: [] for k in priors}
+        while True:
+            batch = stack_observations([obs[a] for a in controlled])
+            step = agent.step(batch, state)
+            state = step.state
+            steps.append(PolicyStep(step.mean[:team_size], step.std[:team_size], None,
+                                    None if step.core is None else step.core[:team_size],
+                                    None if step.values is None else step.values[:team_size]))
+            home_batch = {k: v[:team_size] for k, v in batch.items()}
+            flat.append(flatten_observation(home_batch))
+            for k, prior in priors.items():
+                ps = prior.step(home_batch, prior_states[k])
+                prior_states[k] = ps.state
+                prior_out[k].append(ps)
+            if not env.agents:
+                break
+            noise = 0.0 if deterministic else rng.standard_normal(step.mean.shape)
+            act = np.clip(step.mean + step.std * noise, -1.0, 1.0).astype(np.float32)
+            actions = {a: act[i] for i, a in enumerate(controlled)}
+            if opponent is not None:
+                actions.update({a: opponent(a, obs[a], env.action_space(a)) for a in away})
+            obs, _, _, _, infos = env.step(actions)
+            builder.add(env.match_state(), env.pitch(),
+                        {a: info.get("reward_channels", {}) for a, info in infos.items()})
+        out.append(Rollout(
+            recording=builder.build(), players=tuple(range(team_size)),
+            observations=np.stack(flat), mean=_stack_steps(steps, "mean"),
+            std=_stack_steps(steps, "std"), core=_stack_steps(steps, "core"),
+            values=_stack_steps(steps, "values"), channels=tuple(agent.channels),
+            priors={k: (_stack_steps(v, "mean"), _stack_steps(v, "std"))
+                    for k, v in prior_out.items()}))
+        bar.update(1)
+    bar.close()
+    return out
+
+
+# ----------------------------------------------------------------------- command line
+def add_common_arguments(p: argparse.ArgumentParser, time_limit: float | None = 20.0) -> None:
+    """``--agent``, ``--out``, env and seed options shared by the knowledge commands."""
+    p.add_argument("--agent", required=True,
+                   help="baselines.mpo checkpoint (file or folder), 'init[:SEED]' for a "
+                        "freshly initialised agent, or 'package.module:factory'")
+    p.add_argument("--out", required=True, help="report folder (match-report layout)")
+    p.add_argument("--walker", choices=("humanoid", "boxhead"), default="humanoid")
+    p.add_argument("--walker-version", choices=("2019", "2020"), default=None)
+    if time_limit is not None:
+        p.add_argument("--team-size", type=int, default=2)
+        p.add_argument("--time-limit", type=float, default=time_limit, help="seconds per game")
+    p.add_argument("--seed", type=int, default=0)
+
+
+def make_env(args: argparse.Namespace, scenario: str = "football") -> Any:
+    import football_env
+
+    kwargs: dict[str, Any] = {"walker": args.walker}
+    if args.walker_version:
+        kwargs["walker_version"] = args.walker_version
+    if scenario == "football":
+        kwargs.update(team_size=args.team_size, time_limit=args.time_limit)
+    return football_env.parallel_env(scenario=scenario, **kwargs)
+
+
+def open_agent(spec: str, env: Any) -> AnalysisAgent:
+    agent = env.possible_agents[0]
+    return load_agent(spec, env.observation_space(agent), env.action_space(agent))
+
+
+def opponent_policy(name: str) -> Callable | None:
+    """``self`` (None: the agent plays both teams) or a ``baselines.analysis.policies`` name."""
+    if name == "self":
+        return None
+    from baselines.analysis.policies import POLICIES
+
+    if name not in POLICIES:
+        raise ValueError(f"opponent must be 'self' or one of {sorted(POLICIES)}, got {name!r}")
+    return POLICIES[name]
