@@ -91,5 +91,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("recording")
     p.set_defaults(fn=_info)
 
+    _register_knowledge_commands(sub)
     args = parser.parse_args(argv)
     args.fn(args)
+
+
+def _register_knowledge_commands(sub: argparse._SubParsersAction) -> None:
+    """``cpd``, ``probe``, ``knowledge``, ``prior-kl`` (docs/knowledge.md)."""
+    from baselines.analysis import cpd, knowledge, pass_value, prior_kl
+
+    for module in (cpd, pass_value, knowledge, prior_kl):
+        module.register(sub)

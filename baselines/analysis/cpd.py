@@ -20,13 +20,13 @@ import numpy as np
 
 from baselines.analysis.agent import AnalysisAgent, gaussian_kl, stack_observations
 from baselines.analysis.outputs import (
+    bar,
     figure_path,
     markdown_table,
     save_figure,
     write_analysis,
 )
 from baselines.analysis.placement import pitch_half_extents, reset_placed
-from baselines.common.progress import progress
 
 #: Re-placed objects keep at least this distance (m) to every other object.
 MIN_GAP = 1.0
@@ -95,7 +95,7 @@ def counterfactual_policy_divergence(env: Any, agent: AnalysisAgent, player: str
     roles = ("ball", *["teammate" if team[i] == team[me] else "opponent" for i in others])
     rng = np.random.default_rng(seed)
     kl = np.zeros((len(entities), states, replacements))
-    for s in progress(range(states), desc="cpd", unit="state", disable=not show_progress):
+    for s in bar(range(states), desc="cpd", unit="state", show=show_progress):
         ep_seed = seed * 100_000 + s
         obs, _ = env.reset(seed=ep_seed)
         base = env.match_state()

@@ -18,10 +18,11 @@ touch's consequence, as the paper describes them ("kicking with different conseq
 * shooting: the player's touch is the last before a goal for its team
   (``events.scoring_touches``).
 
-The table's 38 rows are all implemented (``FEATURES``); the paper counts 44 features but
-lists 38. The mutually exclusive labels (``decision_tree_labels``) reconstruct the
-hierarchy of the paper's Figure 10A from its text: fallen players first, then the player's
-own kicks, then who is closest to the ball and in which half the ball is.
+All 39 rows of the table are implemented (``FEATURES``); the paper's text counts 44
+features but its table lists these 39. The mutually exclusive labels
+(``decision_tree_labels``) reconstruct the hierarchy of the paper's Figure 10A from its
+text: fallen players first, then the player's own kicks, then who is closest to the ball
+and in which half the ball is.
 """
 
 from __future__ import annotations

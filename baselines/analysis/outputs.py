@@ -69,3 +69,13 @@ def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def bar(iterable: Any = None, show: bool = True, **kwargs: Any) -> Any:
+    """``baselines.common.progress.progress`` that ``show=False`` turns off (and that
+    otherwise leaves ``HUMANOID_FOOTBALL_PROGRESS`` in charge)."""
+    from baselines.common.progress import progress
+
+    if not show:
+        kwargs["disable"] = True
+    return progress(iterable, **kwargs)

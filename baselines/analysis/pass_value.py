@@ -24,9 +24,8 @@ from typing import Any
 import numpy as np
 
 from baselines.analysis.agent import AnalysisAgent, stack_observations
-from baselines.analysis.outputs import figure_path, markdown_table, save_figure, write_analysis
+from baselines.analysis.outputs import bar, figure_path, markdown_table, save_figure, write_analysis
 from baselines.analysis.placement import pitch_half_extents, reset_placed
-from baselines.common.progress import progress
 
 PASSER, RECEIVER = "home_0", "home_1"
 
@@ -95,8 +94,8 @@ def pass_value_correlation(env: Any, agent: AnalysisAgent, episodes: int = 16,
     vals = np.zeros((episodes, velocities, 2))
     towards = np.zeros((episodes, velocities), bool)
     vels = np.zeros((episodes, velocities, 2))
-    for e in progress(range(episodes), desc="pass value", unit="kick-off",
-                      disable=not show_progress):
+    for e in bar(range(episodes), desc="pass value", unit="kick-off",
+                 show=show_progress):
         ep_seed = seed * 100_000 + e
         env.reset(seed=ep_seed)
         receiver_y = float(env.match_state()["player_pos"][1, 1])
@@ -120,7 +119,7 @@ def value_map(env: Any, agent: AnalysisAgent, seed: int = 0, nx: int = 24, ny: i
     xs, ys = np.linspace(-hl + 0.5, hl - 0.5, nx), np.linspace(-hw + 0.5, hw - 0.5, ny)
     out = np.zeros((ny, nx, 2))
     z = float(base["ball_pos"][2])
-    for j in progress(range(ny), desc="value map", unit="row", disable=not show_progress):
+    for j in bar(range(ny), desc="value map", unit="row", show=show_progress):
         for i in range(nx):
             obs = reset_placed(env, seed, ball_pos=(xs[i], ys[j], z), base=base)
             out[j, i] = _values(agent, obs, k)

@@ -28,9 +28,9 @@ from baselines.analysis.agent import (
     load_agent,
     stack_observations,
 )
+from baselines.analysis.outputs import bar
 from baselines.analysis.recorder import RecordingBuilder, env_config
 from baselines.analysis.recording import Recording
-from baselines.common.progress import progress
 
 
 @dataclass
@@ -65,7 +65,7 @@ def play(env: Any, agent: AnalysisAgent, games: int = 1, seed: int = 0,
     rng = np.random.default_rng(seed)
     priors = dict(priors or {})
     out = []
-    bar = progress(total=games, desc="games", unit="game", disable=not show_progress)
+    games_bar = bar(total=games, desc="games", unit="game", show=show_progress)
     for g in range(games):
         obs, _ = env.reset(seed=seed + g)
         for i, a in enumerate(agents):
@@ -108,8 +108,8 @@ def play(env: Any, agent: AnalysisAgent, games: int = 1, seed: int = 0,
             values=_stack_steps(steps, "values"), channels=tuple(agent.channels),
             priors={k: (_stack_steps(v, "mean"), _stack_steps(v, "std"))
                     for k, v in prior_out.items()}))
-        bar.update(1)
-    bar.close()
+        games_bar.update(1)
+    games_bar.close()
     return out
 
 
@@ -140,6 +140,17 @@ def make_env(args: argparse.Namespace, scenario: str = "football") -> Any:
 
 
 def open_agent(spec: str, env: Any) -> AnalysisAgent:
+    """``load_agent`` for the env's players. Torch (if loaded) runs single-threaded: the
+    analyses step batches of a few observations, where more threads only contend."""
+    import sys
+
+    if "torch" in sys.modules or spec.startswith("init") or not spec.count(":"):
+        try:
+            import torch
+
+            torch.set_num_threads(1)
+        except ModuleNotFoundError:
+            pass
     agent = env.possible_agents[0]
     return load_agent(spec, env.observation_space(agent), env.action_space(agent))
 

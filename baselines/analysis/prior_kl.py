@@ -1,0 +1,241 @@
+"""Alignment with the drill priors around kicks, and the value decomposition over a play
+(paper Section 6.2 "Transfer of behaviour via teachers and skills", Figure 11).
+
+The football policy plays; every prior is stepped on the same observations along the
+trajectory (its own recurrent state), and ``KL(pi(.|h_t) || mu_i(.|h_t))`` is measured per
+step. Event-triggered averages align these KL traces on the analysed players' kicks (the
+first contact step of each of their touches; the paper uses left-foot kicks, which the env
+does not distinguish) over all games. The play timeline shows one player's KL to each prior
+and its critic's per-channel contributions ``alpha_l * Q_l(h_t, a ~ pi)`` with the kicks
+marked.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.analysis import events
+from baselines.analysis.agent import AnalysisAgent, PolicyStep, gaussian_kl
+from baselines.analysis.outputs import figure_path, markdown_table, save_figure, write_analysis
+from baselines.analysis.rollout import Rollout
+
+#: Drill names whose priors see ``drills.prior_observation_keys`` of their drill.
+DRILL_IDS = {"follow": "HumanoidFollow-v0", "dribble": "HumanoidDribble-v0",
+             "shoot": "HumanoidShoot-v0", "kick_to_target": "HumanoidKickToTarget-v0"}
+
+
+class KeysAgent:
+    """An agent that sees only ``keys`` of the football observation (a drill prior)."""
+
+    def __init__(self, agent: AnalysisAgent, keys: Sequence[str]) -> None:
+        self.agent, self.keys = agent, tuple(keys)
+        self.channels = agent.channels
+
+    def initial_state(self, batch_size: int, rng: np.random.Generator | None = None) -> Any:
+        return self.agent.initial_state(batch_size, rng)
+
+    def step(self, observations: dict[str, np.ndarray], state: Any) -> PolicyStep:
+        return self.agent.step({k: observations[k] for k in self.keys}, state)
+
+
+def prior_kl_traces(rollout: Rollout) -> dict[str, np.ndarray]:
+    """Per prior: (T, P) KL(pi || prior) of each analysed player at each row."""
+    return {name: gaussian_kl(rollout.mean, rollout.std, m, s)
+            for name, (m, s) in rollout.priors.items()}
+
+
+def kicks(rollout: Rollout, player: int) -> np.ndarray:
+    """Rows where the analysed player ``player`` (index into ``rollout.players``) starts a
+    touch of the ball."""
+    who = rollout.players[player]
+    return np.array([t.start for t in events.touches(rollout.recording) if t.player == who],
+                    int)
+
+
+def event_triggered(trace: np.ndarray, at: np.ndarray, window: int) -> np.ndarray:
+    """(len(at), 2 * window + 1) windows of ``trace`` centred on ``at`` (NaN off the ends)."""
+    out = np.full((len(at), 2 * window + 1), np.nan)
+    for k, t in enumerate(at):
+        lo, hi = t - window, t + window + 1
+        src = trace[max(lo, 0):min(hi, len(trace))]
+        out[k, max(0, -lo):max(0, -lo) + len(src)] = src
+    return out
+
+
+def event_triggered_kl(rollouts: Sequence[Rollout], window: int
+                       ) -> tuple[dict[str, np.ndarray], dict[str, float], int]:
+    """Per prior: the stacked kick windows of all games and players, the long-run mean KL,
+    and the number of kicks."""
+    windows: dict[str, list[np.ndarray]] = {}
+    means: dict[str, list[np.ndarray]] = {}
+    n = 0
+    for ro in rollouts:
+        traces = prior_kl_traces(ro)
+        for p in range(len(ro.players)):
+            at = kicks(ro, p)
+            n += len(at)
+            for name, tr in traces.items():
+                windows.setdefault(name, []).append(event_triggered(tr[:, p], at, window))
+                means.setdefault(name, []).append(tr[:, p])
+    return ({k: np.concatenate(v) for k, v in windows.items()},
+            {k: float(np.mean(np.concatenate(v))) for k, v in means.items()}, n)
+
+
+def _mean_se(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    count = np.sum(np.isfinite(w), 0)
+    mean = np.nanmean(w, 0) if len(w) else np.full(w.shape[1], np.nan)
+    sd = np.nanstd(w, 0) if len(w) else np.full(w.shape[1], np.nan)
+    return mean, sd / np.sqrt(np.maximum(count, 1))
+
+
+def _play_range(at: np.ndarray, length: int, pad: int) -> tuple[int, int]:
+    if len(at) == 0:
+        return 0, length
+    return max(0, int(at[0]) - pad), min(length, int(at[-1]) + pad + 1)
+
+
+def plot_prior_kl(windows: dict[str, np.ndarray], dt: float, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    for name, w in windows.items():
+        window = (w.shape[1] - 1) // 2
+        t = (np.arange(w.shape[1]) - window) * dt
+        mean, se = _mean_se(w)
+        ax.plot(t, mean, label=name)
+        ax.fill_between(t, mean - se, mean + se, alpha=0.25)
+    ax.axvline(0.0, color="black", lw=0.8)
+    ax.set_xlabel("time from kick (s)")
+    ax.set_ylabel("KL(pi || prior) (nats)")
+    ax.set_title("Event-triggered KL to the priors around kicks")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def plot_play(rollout: Rollout, player: int, weights: np.ndarray | None, path: Path,
+              pad_s: float = 2.0) -> Path:
+    """KL to each prior and the weighted per-channel values of one player over a play."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dt = rollout.recording.control_timestep
+    at = kicks(rollout, player)
+    lo, hi = _play_range(at, rollout.recording.n_steps, int(round(pad_s / dt)))
+    t = np.arange(lo, hi) * dt
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    for name, tr in prior_kl_traces(rollout).items():
+        axes[0].plot(t, tr[lo:hi, player], label=name)
+    axes[0].set_ylabel("KL to prior (nats)")
+    if rollout.values is not None:
+        w = np.ones(len(rollout.channels)) if weights is None else weights
+        for k, name in enumerate(rollout.channels):
+            axes[1].plot(t, w[k] * rollout.values[lo:hi, player, k], label=name)
+    axes[1].set_ylabel("alpha_l * Q_l")
+    axes[1].set_xlabel("time (s)")
+    for ax in axes:
+        for k in at[(at >= lo) & (at < hi)]:
+            ax.axvline(k * dt, color="grey", lw=0.8, ls="--")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="upper right")
+    agent = rollout.recording.agents[rollout.players[player]]
+    axes[0].set_title(f"{agent}: alignment with the priors and value decomposition "
+                      "(dashed: kicks)")
+    return save_figure(fig, path)
+
+
+def write_prior_kl(rollouts: Sequence[Rollout], out_dir: str | Path, window_s: float = 1.0,
+                   weights: np.ndarray | None = None, meta: dict[str, Any] | None = None
+                   ) -> Path:
+    """Event-triggered KL table and figures into ``out_dir`` (``prior_kl.md`` / ``.json``,
+    ``prior_kl_events.png``, ``prior_kl_play.png``)."""
+    if not rollouts or not rollouts[0].priors:
+        raise ValueError("no prior distributions in the rollouts: play with priors=...")
+    dt = rollouts[0].recording.control_timestep
+    window = int(round(window_s / dt))
+    windows, means, n_kicks = event_triggered_kl(rollouts, window)
+    rows, data = [], {}
+    for name, w in windows.items():
+        mean, _ = _mean_se(w)
+        before = float(np.nanmean(mean[:window])) if n_kicks else float("nan")
+        at = float(mean[window]) if n_kicks else float("nan")
+        after = float(np.nanmean(mean[window + 1:])) if n_kicks else float("nan")
+        rows.append([name, f"{means[name]:.3g}", f"{before:.3g}", f"{at:.3g}", f"{after:.3g}"])
+        data[name] = {"mean": means[name], "before": before, "at_kick": at, "after": after,
+                      "event_triggered_mean": mean}
+    best = max(((ro, p, len(kicks(ro, p))) for ro in rollouts for p in range(len(ro.players))),
+               key=lambda item: item[2])
+    figures = {"Event-triggered KL around kicks": plot_prior_kl(
+        windows, dt, figure_path(out_dir, "prior_kl_events")),
+        "One play: KL to the priors and value decomposition": plot_play(
+            best[0], best[1], weights, figure_path(out_dir, "prior_kl_play"))}
+    md = ["# Alignment with the drill priors", "",
+          f"{len(rollouts)} game(s), {n_kicks} kicks of the analysed players; KL(pi || prior) "
+          f"in nats; windows of ±{window_s:g} s around each kick.", "",
+          markdown_table(["Prior", "mean over play", "before kick", "at kick", "after kick"],
+                         rows), ""]
+    md += [f"![{title}]({path.name})\n" for title, path in figures.items()]
+    return write_analysis(out_dir, "prior_kl", "\n".join(md),
+                          {**(meta or {}), "kicks": n_kicks, "window_steps": window,
+                           "dt": dt, "priors": data})
+
+
+def _open_prior(spec: str, env: Any) -> tuple[str, AnalysisAgent]:
+    from gymnasium import spaces
+
+    from baselines.analysis.agent import load_agent
+
+    name, sep, path = spec.partition("=")
+    if not sep or not name or not path:
+        raise ValueError(f"--prior expects NAME=AGENT, got {spec!r}")
+    space = env.observation_space(env.possible_agents[0])
+    act = env.action_space(env.possible_agents[0])
+    if name in DRILL_IDS:
+        from drills import prior_observation_keys
+
+        keys = prior_observation_keys(DRILL_IDS[name])
+        missing = [k for k in keys if k not in space.spaces]
+        if missing:
+            raise ValueError(f"prior {name!r} observes {missing}, which football lacks")
+        sub = spaces.Dict({k: space[k] for k in keys})
+        return name, KeysAgent(load_agent(path, sub, act), keys)
+    return name, load_agent(path, space, act)
+
+
+def _run(args: argparse.Namespace) -> None:
+    from baselines.analysis.rollout import make_env, open_agent, opponent_policy, play
+
+    env = make_env(args)
+    agent = open_agent(args.agent, env)
+    priors = dict(_open_prior(spec, env) for spec in args.prior)
+    rollouts = play(env, agent, args.games, args.seed, opponent_policy(args.opponent),
+                    priors=priors)
+    weights = getattr(agent, "channel_weights", None)
+    print(write_prior_kl(rollouts, args.out, args.window, weights,
+                         {"agent": args.agent, "priors": args.prior, "games": args.games}))
+
+
+def register(subparsers: Any) -> None:
+    """Adds the ``prior-kl`` command."""
+    from baselines.analysis.rollout import add_common_arguments
+
+    p = subparsers.add_parser("prior-kl", help="KL to the drill priors around kicks, and the "
+                                               "per-channel values over a play")
+    add_common_arguments(p)
+    p.add_argument("--prior", action="append", required=True,
+                   help="NAME=AGENT (repeat); NAME follow, dribble, shoot or kick_to_target "
+                        "restricts the prior to its drill's prior observations")
+    p.add_argument("--games", type=int, default=4)
+    p.add_argument("--opponent", default="self", help="self (default), chase or random")
+    p.add_argument("--window", type=float, default=1.0, help="seconds either side of a kick")
+    p.set_defaults(fn=_run)
