@@ -199,7 +199,7 @@ def _load_checkpoint(path: Path) -> dict[str, Any]:
     if bad:
         raise ValueError(f"{path}: checkpoint holds objects other than tensors and NumPy "
                          f"arrays ({bad}); expected a baselines.mpo Trainer checkpoint")
-    allowed = []
+    allowed: list[Any] = [getattr(np.dtypes, n) for n in dir(np.dtypes) if n.endswith("DType")]
     for name in unsafe:
         module, _, attr = name.rpartition(".")
         allowed.append(getattr(importlib.import_module(module), attr))
