@@ -244,13 +244,13 @@ def plot_tsne(raw: np.ndarray, core: np.ndarray, labels: np.ndarray, path: Path)
 
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
     cmap = plt.get_cmap("tab20")
-    for ax, emb, title in ((axes[0], raw, "Raw observations (5 frames)"),
-                           (axes[1], core, "Internal (LSTM) states")):
+    for ax, emb, title in ((axes[0], raw, "raw observations (5 frames)"),
+                           (axes[1], core, "internal (LSTM) states")):
         for k, name in enumerate(LABELS):
             hit = labels == k
             if hit.any():
                 ax.scatter(emb[hit, 0], emb[hit, 1], s=4, color=cmap(k), label=name)
-        ax.set_title(f"t-SNE of {title.lower()}")
+        ax.set_title(f"t-SNE of {title}")
         ax.set_xticks([])
         ax.set_yticks([])
     axes[1].legend(fontsize=7, markerscale=3, loc="center left", bbox_to_anchor=(1.0, 0.5))

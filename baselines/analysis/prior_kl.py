@@ -13,6 +13,7 @@ marked.
 from __future__ import annotations
 
 import argparse
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -86,11 +87,17 @@ def event_triggered_kl(rollouts: Sequence[Rollout], window: int
             {k: float(np.mean(np.concatenate(v))) for k, v in means.items()}, n)
 
 
-def _mean_se(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _mean_se(w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Mean and standard error over kicks per window step (NaN where no kick reaches), and
+    the mean before and after the kick."""
     count = np.sum(np.isfinite(w), 0)
-    mean = np.nanmean(w, 0) if len(w) else np.full(w.shape[1], np.nan)
-    sd = np.nanstd(w, 0) if len(w) else np.full(w.shape[1], np.nan)
-    return mean, sd / np.sqrt(np.maximum(count, 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # steps no kick window reaches
+        mean = np.nanmean(w, 0) if len(w) else np.full(w.shape[1], np.nan)
+        sd = np.nanstd(w, 0) if len(w) else np.full(w.shape[1], np.nan)
+        before = np.nanmean(mean[: len(mean) // 2])
+        after = np.nanmean(mean[len(mean) // 2 + 1:])
+    return mean, sd / np.sqrt(np.maximum(count, 1)), before, after
 
 
 def _play_range(at: np.ndarray, length: int, pad: int) -> tuple[int, int]:
@@ -109,7 +116,7 @@ def plot_prior_kl(windows: dict[str, np.ndarray], dt: float, path: Path) -> Path
     for name, w in windows.items():
         window = (w.shape[1] - 1) // 2
         t = (np.arange(w.shape[1]) - window) * dt
-        mean, se = _mean_se(w)
+        mean, se, _, _ = _mean_se(w)
         ax.plot(t, mean, label=name)
         ax.fill_between(t, mean - se, mean + se, alpha=0.25)
     ax.axvline(0.0, color="black", lw=0.8)
@@ -166,10 +173,9 @@ def write_prior_kl(rollouts: Sequence[Rollout], out_dir: str | Path, window_s: f
     windows, means, n_kicks = event_triggered_kl(rollouts, window)
     rows, data = [], {}
     for name, w in windows.items():
-        mean, _ = _mean_se(w)
-        before = float(np.nanmean(mean[:window])) if n_kicks else float("nan")
+        mean, _, before, after = _mean_se(w)
+        before, after = (float(before), float(after)) if n_kicks else (np.nan, np.nan)
         at = float(mean[window]) if n_kicks else float("nan")
-        after = float(np.nanmean(mean[window + 1:])) if n_kicks else float("nan")
         rows.append([name, f"{means[name]:.3g}", f"{before:.3g}", f"{at:.3g}", f"{after:.3g}"])
         data[name] = {"mean": means[name], "before": before, "at_kick": at, "after": after,
                       "event_triggered_mean": mean}
@@ -200,7 +206,8 @@ def _open_prior(spec: str, env: Any) -> tuple[str, AnalysisAgent]:
         raise ValueError(f"--prior expects NAME=AGENT, got {spec!r}")
     space = env.observation_space(env.possible_agents[0])
     act = env.action_space(env.possible_agents[0])
-    if name in DRILL_IDS:
+    humanoid = env.config.get("walker", "humanoid") == "humanoid"
+    if name in DRILL_IDS and humanoid and not path.startswith("init"):
         from drills import prior_observation_keys
 
         keys = prior_observation_keys(DRILL_IDS[name])
@@ -233,8 +240,9 @@ def register(subparsers: Any) -> None:
                                                "per-channel values over a play")
     add_common_arguments(p)
     p.add_argument("--prior", action="append", required=True,
-                   help="NAME=AGENT (repeat); NAME follow, dribble, shoot or kick_to_target "
-                        "restricts the prior to its drill's prior observations")
+                   help="NAME=AGENT (repeat); for the humanoid, NAME follow, dribble, shoot "
+                        "or kick_to_target restricts a loaded prior to its drill's prior "
+                        "observations")
     p.add_argument("--games", type=int, default=4)
     p.add_argument("--opponent", default="self", help="self (default), chase or random")
     p.add_argument("--window", type=float, default=1.0, help="seconds either side of a kick")
