@@ -4,9 +4,13 @@ The actor owns a copy of the policy network and one recurrent state row per agen
 class serves a single environment, a vector of environments, or an inference server batching
 requests from many players. Parameters are pushed from the learner with ``load_policy``.
 
-Action bounds (Acme convention): the Gaussian lives in the unbounded space; the environment
-receives ``clip(a, -1, 1)`` affinely mapped to the Box bounds, the replay stores the raw sample
-``a`` (so behaviour log-probabilities stay exact), and the critic clips internally.
+Action bounds (Acme convention): the Gaussian lives in the unbounded space; for a bounded Box
+the environment receives ``clip(a, -1, 1)`` affinely mapped to the Box bounds, the replay stores
+the raw sample ``a`` (so behaviour log-probabilities stay exact), and the critic clips
+internally. An unbounded Box (every bound infinite, e.g. the 60-d NPMP latent of
+``wrappers.NPMPLatentAction``, paper Sec. 3.2) receives the Gaussian sample unchanged: the latent
+is Gaussian itself, with the N(0, I) AR(1) prior as its marginal, so nothing is clipped or
+rescaled. Boxes with some finite and some infinite bounds are refused.
 """
 
 from __future__ import annotations
@@ -22,16 +26,31 @@ from baselines.mpo.distributions import gaussian_log_prob
 from baselines.mpo.networks import PolicyNetwork, RecurrentState, map_obs, obs_to_torch
 
 
+def is_bounded(space: gym.Space) -> bool:
+    """True for a Box with finite bounds, False for ``Box(-inf, inf)``; raises otherwise."""
+    if not isinstance(space, gym.spaces.Box):
+        raise TypeError(f"MPO needs a Box action space, got {space}")
+    low, high = np.asarray(space.low), np.asarray(space.high)
+    if np.all(np.isfinite(low)) and np.all(np.isfinite(high)):
+        return True
+    if np.all(np.isneginf(low)) and np.all(np.isposinf(high)):
+        return False
+    raise ValueError(f"MPO needs every action bound finite (bounded) or every bound infinite "
+                     f"(unbounded, e.g. an NPMP latent); got low={low}, high={high}")
+
+
 class ActionScaler:
-    """Maps policy actions in [-1, 1] (after clipping) to a Box's bounds."""
+    """Maps policy actions to a Box: bounded boxes get clip(a, -1, 1) rescaled to the bounds,
+    unbounded ones the action unchanged."""
 
     def __init__(self, space: gym.spaces.Box) -> None:
-        if not (np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))):
-            raise ValueError("MPO needs a bounded Box action space")
+        self.bounded = is_bounded(space)
         self.low = space.low.astype(np.float32)
         self.high = space.high.astype(np.float32)
 
     def to_env(self, action: np.ndarray) -> np.ndarray:
+        if not self.bounded:
+            return np.asarray(action, np.float32)
         a = np.clip(action, -1.0, 1.0)
         return self.low + 0.5 * (a + 1.0) * (self.high - self.low)
 
@@ -39,7 +58,7 @@ class ActionScaler:
 @dataclass
 class ActorOutput:
     action: np.ndarray  # [B, A] raw sample (what the replay stores).
-    env_action: np.ndarray  # [B, A] clipped and rescaled to the env's bounds.
+    env_action: np.ndarray  # [B, A] clipped and rescaled to bounded boxes, else ``action``.
     log_prob: np.ndarray  # [B] log mu(a | h) of the behaviour policy.
     state: RecurrentState  # Next recurrent state.
 
@@ -54,9 +73,10 @@ class Actor:
         config: MPOConfig,
         seed: int = 0,
     ) -> None:
-        self.policy = PolicyNetwork(observation_space, int(np.prod(action_space.shape)), config)
-        self.policy.eval()
         self.scaler = ActionScaler(action_space)
+        self.policy = PolicyNetwork(observation_space, int(np.prod(action_space.shape)), config,
+                                    bounded=self.scaler.bounded)
+        self.policy.eval()
         self.generator = torch.Generator().manual_seed(seed)
 
     def load_policy(self, state_dict: dict[str, torch.Tensor]) -> None:

@@ -15,6 +15,11 @@ from typing import Any
 ENV_REWARD = "reward"
 """Channel name that refers to the scalar reward returned by ``env.step``."""
 
+BOUNDED_INIT_STDDEV = 0.7
+"""Initial policy stddev for actions in [-1, 1] (Acme's ``init_scale``)."""
+UNBOUNDED_INIT_STDDEV = 1.0
+"""Initial policy stddev for unbounded (latent) actions: the AR(1) prior's N(0, I) marginal."""
+
 
 @dataclass(frozen=True)
 class RewardChannel:
@@ -72,6 +77,8 @@ class MPOConfig:
     # Acme-style handling of bounded actions: the policy lives in unbounded space, the env and the
     # critic see clip(a, -1, 1), and a second E-step objective -||a - clip(a)|| with its own
     # temperature (MO-MPO, bound ``epsilon_penalty``) keeps the policy inside the bounds.
+    # Unbounded Box action spaces (``Box(-inf, inf)``, e.g. the NPMP latent of
+    # ``wrappers.NPMPLatentAction``) are used as they are: no clipping anywhere and no penalty.
     action_penalization: bool = True
     epsilon_penalty: float = 1e-3
     # Initial values of the duals (passed through softplus, as in Acme).
@@ -94,7 +101,11 @@ class MPOConfig:
     lstm_size: int = 256
     policy_head_sizes: tuple[int, ...] = (256,)
     critic_head_sizes: tuple[int, ...] = (256, 256)  # Action enters here; 1 layer is too weak.
-    init_stddev: float = 0.7  # Acme's init_scale of the Gaussian head.
+    # Stddev of the Gaussian head at initialisation; None picks by the action space:
+    # 0.7 for bounded boxes (Acme's init_scale, actions live in [-1, 1]) and 1.0 for unbounded
+    # ones, the N(0, I) marginal of the NPMP's AR(1) latent prior (paper Sec. 3.2 and appendix
+    # "NPMP"), so the untrained policy explores the latent region the decoder was trained on.
+    init_stddev: float | None = None
     min_stddev: float = 1e-6
 
     # --- Replay of sequences (per agent).
@@ -134,8 +145,16 @@ class MPOConfig:
             raise ValueError("sequence_length >= 1 and burn_in >= 0 required")
         if self.burn_in and not self.use_lstm:
             raise ValueError("burn_in only makes sense with use_lstm=True")
+        if self.init_stddev is not None and not self.init_stddev > 0:
+            raise ValueError(f"init_stddev must be positive or None, got {self.init_stddev!r}")
         if any(w < 0 for w in self.prior_weights):
             raise ValueError("prior weights beta_i must be non-negative")
+
+    def initial_stddev(self, bounded: bool) -> float:
+        """``init_stddev``, or its default for a bounded (0.7) or unbounded (1.0) action space."""
+        if self.init_stddev is not None:
+            return float(self.init_stddev)
+        return BOUNDED_INIT_STDDEV if bounded else UNBOUNDED_INIT_STDDEV
 
     @property
     def num_channels(self) -> int:

@@ -24,6 +24,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from baselines.mpo.actor import is_bounded
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.distributions import gaussian_log_prob
 from baselines.mpo.losses import DualVariables, masked_mean, mpo_policy_loss
@@ -67,8 +68,9 @@ class Learner:
     ) -> None:
         self.config = config
         action_dim = int(np.prod(action_space.shape))
-        self.policy = PolicyNetwork(observation_space, action_dim, config)
-        self.critic = CriticNetwork(observation_space, action_dim, config)
+        self.bounded = is_bounded(action_space)
+        self.policy = PolicyNetwork(observation_space, action_dim, config, bounded=self.bounded)
+        self.critic = CriticNetwork(observation_space, action_dim, config, bounded=self.bounded)
         self.target_policy = copy.deepcopy(self.policy).requires_grad_(False)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         self.duals = DualVariables(action_dim, config)
@@ -138,7 +140,7 @@ class Learner:
         q_improve = (q_sampled[:, :steps] * self.alphas).sum(-1)  # [N, T, B]
         policy_out = mpo_policy_loss(
             mean, std, t_mean[:steps], t_std[:steps], sampled[:, :steps], q_improve,
-            self.duals, cfg, mask,
+            self.duals, cfg, mask, bounded=self.bounded,
         )
         loss = critic_loss + policy_out.loss
 

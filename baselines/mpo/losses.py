@@ -121,6 +121,7 @@ def mpo_policy_loss(
     duals: DualVariables,
     config: MPOConfig,
     mask: torch.Tensor | None = None,
+    bounded: bool = True,
 ) -> PolicyLossOutput:
     """E-step + decoupled M-step loss.
 
@@ -130,13 +131,15 @@ def mpo_policy_loss(
       actions: ``[N, ..., A]`` samples from pi_old, in the unbounded action space.
       q_values: ``[N, ...]`` combined critic value sum_l alpha_l Q_l at those samples.
       mask: ``[...]`` valid states.
+      bounded: whether the action space is a bounded Box; the out-of-bounds penalty
+        (``config.action_penalization``) only applies then.
     """
     weights, temperature_loss, kl_q = e_step(q_values, config.epsilon, duals.temperature, mask)
     all_weights = [weights]
     dual_loss = temperature_loss
     stats: dict[str, float] = {"kl_q": kl_q.item(), "temperature": duals.temperature.item()}
 
-    if config.action_penalization:
+    if config.action_penalization and bounded:
         # MO-MPO style extra objective: distance of the action outside [-1, 1].
         penalty = -torch.linalg.vector_norm(actions - actions.clamp(-1.0, 1.0), dim=-1)
         w_pen, pen_loss, _ = e_step(

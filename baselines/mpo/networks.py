@@ -195,9 +195,15 @@ class RecurrentTorso(nn.Module):
 
 
 class PolicyNetwork(nn.Module):
-    """Diagonal Gaussian policy pi(a | h_t) over the unbounded (pre-clipping) action space."""
+    """Diagonal Gaussian policy pi(a | h_t) over the unbounded (pre-clipping) action space.
 
-    def __init__(self, space: gym.Space, action_dim: int, config: MPOConfig) -> None:
+    ``bounded`` says whether the env's Box is bounded (actions get clipped to [-1, 1] later) or
+    unbounded (an NPMP latent); it only picks the default initial stddev
+    (``MPOConfig.initial_stddev``).
+    """
+
+    def __init__(self, space: gym.Space, action_dim: int, config: MPOConfig,
+                 bounded: bool = True) -> None:
         super().__init__()
         self.torso = RecurrentTorso(space, config)
         self.head = mlp(self.torso.out_dim, config.policy_head_sizes)
@@ -206,7 +212,7 @@ class PolicyNetwork(nn.Module):
         # Acme's MultivariateNormalDiagHead init: small mean weights, std = init_stddev at 0.
         nn.init.uniform_(self.mean.weight, -1e-4, 1e-4)
         nn.init.zeros_(self.mean.bias)
-        self._std_scale = config.init_stddev / F.softplus(torch.zeros(())).item()
+        self._std_scale = config.initial_stddev(bounded) / F.softplus(torch.zeros(())).item()
         self._min_std = config.min_stddev
 
     def initial_state(self, batch_size: int) -> RecurrentState:
@@ -226,11 +232,14 @@ class CriticNetwork(nn.Module):
     """Q_l(h_t, a) for every reward channel l: shared torso over history, action at the head.
 
     The LSTM summarises the observation history only, so one unroll serves every sampled
-    action. Actions are clipped to [-1, 1] before the head, as the environment sees them.
+    action. With ``bounded`` (a bounded Box) actions are clipped to [-1, 1] before the head, as
+    the environment sees them; unbounded (latent) actions enter unchanged.
     """
 
-    def __init__(self, space: gym.Space, action_dim: int, config: MPOConfig) -> None:
+    def __init__(self, space: gym.Space, action_dim: int, config: MPOConfig,
+                 bounded: bool = True) -> None:
         super().__init__()
+        self.bounded = bounded
         self.torso = RecurrentTorso(space, config)
         self.head = mlp(self.torso.out_dim + action_dim, config.critic_head_sizes)
         self.out = nn.Linear(config.critic_head_sizes[-1], config.num_channels)
@@ -244,7 +253,9 @@ class CriticNetwork(nn.Module):
     def q(self, embedding: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """``embedding [..., D]`` (broadcast over leading sample axes of ``action [..., A]``)."""
         emb = embedding.expand(*action.shape[:-1], embedding.shape[-1])
-        return self.out(self.head(torch.cat([emb, action.clamp(-1.0, 1.0)], dim=-1)))
+        if self.bounded:
+            action = action.clamp(-1.0, 1.0)
+        return self.out(self.head(torch.cat([emb, action], dim=-1)))
 
 
 def obs_to_torch(obs: np.ndarray | dict[str, np.ndarray]) -> Observation:
