@@ -205,6 +205,7 @@ class PolicyNetwork(nn.Module):
     def __init__(self, space: gym.Space, action_dim: int, config: MPOConfig,
                  bounded: bool = True) -> None:
         super().__init__()
+        self.config, self.bounded = config, bounded  # Read by baselines.policy.export_policy.
         self.torso = RecurrentTorso(space, config)
         self.head = mlp(self.torso.out_dim, config.policy_head_sizes)
         self.mean = nn.Linear(config.policy_head_sizes[-1], action_dim)
