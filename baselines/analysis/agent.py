@@ -11,7 +11,8 @@ agent that offers these can be analysed (``docs/knowledge.md``)::
 
 ``observations`` is one football observation per batch row (a dict of arrays with a leading
 batch axis). A third-party policy that is just a function of the observation history plugs
-in with :class:`HistoryAgent`; ``baselines.mpo`` checkpoints load as :class:`MPOAgent`
+in with :class:`HistoryAgent`, one of ``baselines.policy``'s protocol (exported policies) with
+:class:`ProtocolAgent`; ``baselines.mpo`` checkpoints load as :class:`MPOAgent`
 (``load_agent``).
 """
 
@@ -105,6 +106,48 @@ class HistoryAgent:
         mean, std = np.asarray(out[0], np.float64), np.asarray(out[1], np.float64)
         values = np.asarray(out[2], np.float64) if len(out) > 2 and out[2] is not None else None
         return PolicyStep(mean, std, tuple(hist), None, values)
+
+
+class ProtocolAgent:
+    """A ``baselines.policy.Policy`` (contract 4's minimal protocol: ``initial_state()``,
+    ``distribution(observation, state) -> (ActionDistribution, state)``, optionally
+    ``values(observation, state) -> {channel: value}``) behind :class:`AnalysisAgent`.
+
+    Exported policies (``baselines.policy.load_policy``) load as this. The core state is the
+    policy's recurrent state after the step, concatenated (None for a feed-forward policy); a
+    random initial state draws every state array uniformly in +-``random_state_scale``.
+    """
+
+    def __init__(self, policy: Any, channels: Sequence[str] = (),
+                 random_state_scale: float = 1.0) -> None:
+        self.policy = policy
+        has_values = callable(getattr(policy, "values", None))
+        self.channels = tuple(channels or getattr(policy, "channels", ())) if has_values else ()
+        self.random_state_scale = float(random_state_scale)
+
+    def initial_state(self, batch_size: int, rng: np.random.Generator | None = None) -> tuple:
+        try:
+            zero = tuple(self.policy.initial_state(batch_size))
+        except TypeError:  # the protocol's initial_state() takes no batch size
+            zero = tuple(np.repeat(np.asarray(z)[None], batch_size, 0)
+                         for z in self.policy.initial_state())
+        if rng is None:
+            return zero
+        s = self.random_state_scale
+        return tuple(rng.uniform(-s, s, np.shape(z)).astype(np.float32) for z in zero)
+
+    def step(self, observations: Observation, state: tuple) -> PolicyStep:
+        dist, nxt = self.policy.distribution(observations, state)
+        b = len(np.asarray(dist.mean))
+        core = (np.concatenate([np.asarray(x, np.float64).reshape(b, -1) for x in nxt], 1)
+                if nxt else None)
+        values = None
+        if self.channels:
+            table = self.policy.values(observations, state)
+            values = np.stack([np.asarray(table[c], np.float64).reshape(b)
+                               for c in self.channels], 1)
+        return PolicyStep(np.asarray(dist.mean, np.float64), np.asarray(dist.std, np.float64),
+                          tuple(nxt), core, values)
 
 
 class MPOAgent:
@@ -222,6 +265,9 @@ def load_agent(spec: str, observation_space: Any, action_space: Any) -> Analysis
     * ``init`` or ``init:SEED``: a freshly initialised ``baselines.mpo`` LSTM agent
       (``fresh_mpo_config``), for smoke runs;
     * a ``baselines.mpo`` Trainer checkpoint (``checkpoint.pt`` or the folder holding it);
+    * an exported policy (``NAME.json`` / ``NAME.safetensors``, contract 4), loaded with
+      ``baselines.policy.load_policy`` as a :class:`ProtocolAgent` (no values: it carries no
+      critic);
     * ``package.module:factory``: ``factory(observation_space, action_space)`` returns any
       :class:`AnalysisAgent` (third-party agents).
     """
@@ -236,6 +282,10 @@ def load_agent(spec: str, observation_space: Any, action_space: Any) -> Analysis
         return MPOAgent.from_config(observation_space, action_space,
                                     fresh_mpo_config(observation_space, seed), seed=seed)
     path = Path(spec)
+    if path.suffix in (".json", ".safetensors") and path.is_file():
+        from baselines.policy import load_policy
+
+        return ProtocolAgent(load_policy(path))
     if path.is_dir():
         path = path / "checkpoint.pt"
     if path.is_file():
@@ -253,4 +303,5 @@ def load_agent(spec: str, observation_space: Any, action_space: Any) -> Analysis
         factory = getattr(importlib.import_module(module), attr)
         return factory(observation_space, action_space)
     raise ValueError(f"agent {spec!r}: expected 'init[:SEED]', a baselines.mpo checkpoint "
-                     "(file or folder) or 'package.module:factory'")
+                     "(file or folder), an exported policy (.json / .safetensors) or "
+                     "'package.module:factory'")

@@ -108,13 +108,13 @@ def counterfactual_policy_divergence(env: Any, agent: AnalysisAgent, player: str
             for k in range(replacements):
                 if name == "ball":
                     xy = _sample_free(rng, half, players, margin)
-                    placed = reset_placed(env, ep_seed, ball_pos=(*xy, ball[2]), base=base)
+                    placed = reset_placed(env, ep_seed, ball_pos=(*xy, ball[2]))
                 else:
                     i = agents.index(name)
                     rest = np.vstack([np.delete(players, i, axis=0), ball[None, :2]])
                     pos = players.copy()
                     pos[i] = _sample_free(rng, half, rest, margin)
-                    placed = reset_placed(env, ep_seed, player_pos=pos, base=base)
+                    placed = reset_placed(env, ep_seed, player_pos=pos)
                 out = agent.step(stack_observations([placed[player]]), state)
                 kl[e, s, k] = float(gaussian_kl(out.mean, out.std, ref.mean, ref.std)[0])
     return CPDResult(player, entities, roles, kl)

@@ -121,7 +121,7 @@ def value_map(env: Any, agent: AnalysisAgent, seed: int = 0, nx: int = 24, ny: i
     z = float(base["ball_pos"][2])
     for j in bar(range(ny), desc="value map", unit="row", show=show_progress):
         for i in range(nx):
-            obs = reset_placed(env, seed, ball_pos=(xs[i], ys[j], z), base=base)
+            obs = reset_placed(env, seed, ball_pos=(xs[i], ys[j], z))
             out[j, i] = _values(agent, obs, k)
     return out, xs, ys, base
 

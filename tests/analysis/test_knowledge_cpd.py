@@ -40,14 +40,14 @@ def _reads(key: str, row: int | None = None):
 def test_reset_placed_moves_only_what_it_is_asked_to(env):
     env.reset(seed=3)
     base = env.match_state()
-    obs = reset_placed(env, 3, ball_pos=(4.0, -2.0, base["ball_pos"][2]), base=base)
+    obs = reset_placed(env, 3, ball_pos=(4.0, -2.0, base["ball_pos"][2]))
     state = env.match_state()
     np.testing.assert_allclose(state["ball_pos"][:2], (4.0, -2.0), atol=1e-6)
     np.testing.assert_allclose(state["player_pos"], base["player_pos"], atol=1e-6)
     assert set(obs) == set(env.possible_agents)
     pos = base["player_pos"][:, :2].copy()
     pos[2] = (-3.0, 5.0)
-    reset_placed(env, 3, player_pos=pos, base=base)
+    reset_placed(env, 3, player_pos=pos)
     np.testing.assert_allclose(env.match_state()["player_pos"][:, :2], pos, atol=1e-6)
     np.testing.assert_allclose(env.match_state()["player_quat"], base["player_quat"], atol=1e-6)
 

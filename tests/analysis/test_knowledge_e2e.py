@@ -125,3 +125,25 @@ def test_cpd_command_on_a_fresh_agent(tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().out.strip().endswith("cpd.md")
     data = json.loads((tmp_path / "cpd.json").read_text())
     assert data["agent"] == "init" and set(data["summary"]) >= {"ball", "home_1"}
+
+
+def test_exported_policies_are_analysed_through_the_policy_protocol(tmp_path):
+    pytest.importorskip("safetensors")
+    from baselines.policy import export_policy
+
+    env = football_env.parallel_env(walker="boxhead", time_limit=1.0)
+    mpo = _agent(env)
+    path = export_policy(tmp_path / "fresh", mpo.policy, env.action_space("home_0"),
+                         walker="boxhead", walker_version=env.walker_version)
+    agent = load_agent(str(path.with_suffix(".json")), env.observation_space("home_0"),
+                       env.action_space("home_0"))
+    assert agent.channels == ()  # exported policies carry no critic
+    obs, _ = env.reset(seed=1)
+    batch = {k: np.stack([obs[a][k] for a in env.possible_agents]) for k in obs["home_0"]}
+    ours = agent.step(batch, agent.initial_state(4))
+    ref = mpo.step(batch, mpo.initial_state(4))
+    np.testing.assert_allclose(ours.mean, ref.mean, rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(ours.core, ref.core, rtol=1e-4, atol=1e-5)
+    cpd = counterfactual_policy_divergence(env, agent, states=1, replacements=1,
+                                           show_progress=False)
+    assert np.all(np.isfinite(cpd.kl))
