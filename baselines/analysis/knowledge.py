@@ -96,7 +96,7 @@ def build_dataset(rollouts: Sequence[Rollout], horizons: Sequence[int] = (),
             valid[h].append(np.tile(ok, len(players)))
             for n in FEATURE_NAMES:
                 shifted = np.zeros_like(f[n][:, players])
-                shifted[: t - h] = f[n][h:, players]
+                shifted[: max(t - h, 0)] = f[n][h:, players]
                 fut[h][n].append(shifted.T.reshape(-1))
     cat = np.concatenate
     return Dataset(cat(raws), cat(cores), {n: cat(v) for n, v in feats.items()}, cat(labs),

@@ -142,15 +142,12 @@ def make_env(args: argparse.Namespace, scenario: str = "football") -> Any:
 def open_agent(spec: str, env: Any) -> AnalysisAgent:
     """``load_agent`` for the env's players. Torch (if loaded) runs single-threaded: the
     analyses step batches of a few observations, where more threads only contend."""
-    import sys
+    try:
+        import torch
 
-    if "torch" in sys.modules or spec.startswith("init") or not spec.count(":"):
-        try:
-            import torch
-
-            torch.set_num_threads(1)
-        except ModuleNotFoundError:
-            pass
+        torch.set_num_threads(1)
+    except ModuleNotFoundError:
+        pass
     agent = env.possible_agents[0]
     return load_agent(spec, env.observation_space(agent), env.action_space(agent))
 
