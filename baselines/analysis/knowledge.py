@@ -335,11 +335,12 @@ def analyse(rollouts: Sequence[Rollout], out_dir: str | Path, horizons: Sequence
 
 
 def _run(args: argparse.Namespace) -> None:
-    from baselines.analysis.rollout import make_env, open_agent, opponent_policy, play
+    from baselines.analysis.rollout import make_env, open_agent, opponent_policies, play
 
     env = make_env(args)
     agent = open_agent(args.agent, env)
-    rollouts = play(env, agent, args.games, args.seed, opponent_policy(args.opponent))
+    opponents = opponent_policies(args.opponent, env, args.seed)
+    rollouts = play(env, agent, args.games, args.seed, opponents)
     print(analyse(rollouts, args.out, args.horizons, args.features or None, not args.no_mlp,
                   args.tsne_samples, args.max_samples, seed=args.seed,
                   meta={"agent": args.agent, "opponent": args.opponent, "games": args.games}))
@@ -353,7 +354,8 @@ def register(subparsers: Any) -> None:
                               help="game-feature probes, t-SNE and unit selectivity")
     add_common_arguments(p)
     p.add_argument("--games", type=int, default=8)
-    p.add_argument("--opponent", default="self", help="self (default), chase or random")
+    p.add_argument("--opponent", default="self",
+                   help="self (default), random, a BoxHead bot or an exported policy file")
     p.add_argument("--horizons", type=int, nargs="*", default=[10, 30, 100],
                    help="future-feature horizons in control steps")
     p.add_argument("--features", nargs="*", default=None, choices=FEATURE_NAMES,

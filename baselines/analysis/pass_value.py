@@ -127,12 +127,12 @@ def value_map(env: Any, agent: AnalysisAgent, seed: int = 0, nx: int = 24, ny: i
 
 
 def probe_scores(env: Any, agent: AnalysisAgent, episodes: int = 16, seed: int = 0,
-                 opponent: str = "chase", show_progress: bool = True) -> list[Any]:
+                 opponent: str = "random", show_progress: bool = True) -> list[Any]:
     """``ProbeOutcome`` of ``episodes`` probe games against the ``opponent`` evaluator."""
-    from baselines.analysis.rollout import opponent_policy, play
+    from baselines.analysis.rollout import opponent_policies, play
     from football_env.scenarios import probe_outcome
 
-    games = play(env, agent, episodes, seed=seed, opponent=opponent_policy(opponent),
+    games = play(env, agent, episodes, seed=seed, opponents=opponent_policies(opponent, env, seed),
                  show_progress=show_progress)
     return [probe_outcome(g.recording.touch, g.recording.ball_vel,
                           float(g.recording.player_pos[0, 1, 1])) for g in games]
@@ -214,7 +214,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--episodes", type=int, default=16, help="probe games for the probe score")
     p.add_argument("--kickoffs", type=int, default=16, help="kick-offs for the PVC")
     p.add_argument("--velocities", type=int, default=8, help="ball velocities per kick-off")
-    p.add_argument("--opponent", default="chase", help="evaluator: chase, random or self")
+    p.add_argument("--opponent", default="random",
+                   help="evaluator: random, a BoxHead bot, an exported policy file, or self")
     p.add_argument("--grid", type=int, default=24,
                    help="value-map cells along the pitch (0: no map)")
     p.set_defaults(fn=_run)

@@ -220,13 +220,13 @@ def _open_prior(spec: str, env: Any) -> tuple[str, AnalysisAgent]:
 
 
 def _run(args: argparse.Namespace) -> None:
-    from baselines.analysis.rollout import make_env, open_agent, opponent_policy, play
+    from baselines.analysis.rollout import make_env, open_agent, opponent_policies, play
 
     env = make_env(args)
     agent = open_agent(args.agent, env)
     priors = dict(_open_prior(spec, env) for spec in args.prior)
-    rollouts = play(env, agent, args.games, args.seed, opponent_policy(args.opponent),
-                    priors=priors)
+    opponents = opponent_policies(args.opponent, env, args.seed)
+    rollouts = play(env, agent, args.games, args.seed, opponents, priors=priors)
     weights = getattr(agent, "channel_weights", None)
     print(write_prior_kl(rollouts, args.out, args.window, weights,
                          {"agent": args.agent, "priors": args.prior, "games": args.games}))
@@ -244,6 +244,7 @@ def register(subparsers: Any) -> None:
                         "or kick_to_target restricts a loaded prior to its drill's prior "
                         "observations")
     p.add_argument("--games", type=int, default=4)
-    p.add_argument("--opponent", default="self", help="self (default), chase or random")
+    p.add_argument("--opponent", default="self",
+                   help="self (default), random, a BoxHead bot or an exported policy file")
     p.add_argument("--window", type=float, default=1.0, help="seconds either side of a kick")
     p.set_defaults(fn=_run)

@@ -2,11 +2,12 @@
 
 ``play(env, agent, ...)`` plays whole games of a football parallel env: the agent controls
 the home team (one batch row per player, each with its own recurrent state), the away team
-is the agent too (self-play, ``opponent=None``) or a scripted policy of
-``baselines.analysis.policies``. Per recorded row ``t`` (the state after ``t`` steps, as in a
-:class:`Recording`) it keeps each home player's flat observation, the core state, the action
-distribution and the per-channel values after the agent has seen that observation, and
-optionally the distributions of prior policies stepped on the same observations (Section 6.2).
+is the agent too (self-play, ``opponents=None``) or one policy per away player (contract 5:
+``policy(observation) -> action`` with ``reset()``, e.g. from ``opponent_policies``). Per
+recorded row ``t`` (the state after ``t`` steps, as in a :class:`Recording`) it keeps each
+home player's flat observation, the core state, the action distribution and the per-channel
+values after the agent has seen that observation, and optionally the distributions of prior
+policies stepped on the same observations (Section 6.2).
 
 Also the command-line pieces every knowledge command shares (``add_common_arguments``,
 ``make_env``, ``open_agent``).
@@ -54,22 +55,25 @@ def _stack_steps(steps: list[PolicyStep], attr: str) -> np.ndarray | None:
 
 
 def play(env: Any, agent: AnalysisAgent, games: int = 1, seed: int = 0,
-         opponent: Callable | None = None, deterministic: bool = False,
+         opponents: Mapping[str, Callable] | None = None, deterministic: bool = False,
          priors: Mapping[str, AnalysisAgent] | None = None, show_progress: bool = True
          ) -> list[Rollout]:
     """Plays ``games`` games (env seeds ``seed + g``); see the module docstring."""
     agents = list(env.possible_agents)
     team_size = len(agents) // 2
     home, away = agents[:team_size], agents[team_size:]
-    controlled = agents if opponent is None else home
+    controlled = agents if opponents is None else home
+    if opponents is not None and set(opponents) != set(away):
+        raise ValueError(f"opponents must map every away player {away}, got {sorted(opponents)}")
     rng = np.random.default_rng(seed)
     priors = dict(priors or {})
     out = []
     games_bar = bar(total=games, desc="games", unit="game", show=show_progress)
     for g in range(games):
         obs, _ = env.reset(seed=seed + g)
-        for i, a in enumerate(agents):
-            env.action_space(a).seed(seed + g + 7919 * i)
+        for policy in (opponents or {}).values():
+            if callable(getattr(policy, "reset", None)):
+                policy.reset()
         builder = RecordingBuilder(agents, team_size, env.control_timestep,
                                    {"env": env_config(env), "seed": seed + g})
         builder.add(env.match_state(), env.pitch())
@@ -96,8 +100,8 @@ def play(env: Any, agent: AnalysisAgent, games: int = 1, seed: int = 0,
             noise = 0.0 if deterministic else rng.standard_normal(step.mean.shape)
             act = np.clip(step.mean + step.std * noise, -1.0, 1.0).astype(np.float32)
             actions = {a: act[i] for i, a in enumerate(controlled)}
-            if opponent is not None:
-                actions.update({a: opponent(a, obs[a], env.action_space(a)) for a in away})
+            if opponents is not None:
+                actions.update({a: np.asarray(opponents[a](obs[a]), np.float32) for a in away})
             obs, _, _, _, infos = env.step(actions)
             builder.add(env.match_state(), env.pitch(),
                         {a: info.get("reward_channels", {}) for a, info in infos.items()})
@@ -152,12 +156,21 @@ def open_agent(spec: str, env: Any) -> AnalysisAgent:
     return load_agent(spec, env.observation_space(agent), env.action_space(agent))
 
 
-def opponent_policy(name: str) -> Callable | None:
-    """``self`` (None: the agent plays both teams) or a ``baselines.analysis.policies`` name."""
-    if name == "self":
+def opponent_policies(spec: str, env: Any, seed: int = 0) -> dict[str, Callable] | None:
+    """The away team's policies: ``self`` (None: the agent plays both teams), or a policy
+    spec of ``football_env.policies.team_policies`` (contract 5: ``random``, a BoxHead bot
+    name, an exported policy file; comma-separated per player)."""
+    if spec == "self":
         return None
-    from baselines.analysis.policies import POLICIES
+    try:
+        from football_env.policies import team_policies
+    except ModuleNotFoundError:  # before the policy registry (contract 5) landed
+        from baselines.analysis.policies import POLICIES
 
-    if name not in POLICIES:
-        raise ValueError(f"opponent must be 'self' or one of {sorted(POLICIES)}, got {name!r}")
-    return POLICIES[name]
+        if spec not in POLICIES:
+            raise ValueError(f"opponent must be 'self' or one of {sorted(POLICIES)}, "
+                             f"got {spec!r}") from None
+        fn = POLICIES[spec]
+        return {a: (lambda o, a=a: fn(a, o, env.action_space(a)))
+                for a in env.possible_agents[len(env.possible_agents) // 2:]}
+    return team_policies(spec, env, "away", seed)

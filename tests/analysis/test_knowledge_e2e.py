@@ -22,7 +22,7 @@ from baselines.analysis.pass_value import (  # noqa: E402
     write_probe,
 )
 from baselines.analysis.prior_kl import write_prior_kl  # noqa: E402
-from baselines.analysis.rollout import opponent_policy, play  # noqa: E402
+from baselines.analysis.rollout import opponent_policies, play  # noqa: E402
 from baselines.mpo.config import MPOConfig  # noqa: E402
 from baselines.mpo.football import FOOTBALL_CHANNELS, football_observation_spec  # noqa: E402
 
@@ -75,11 +75,11 @@ def test_every_analysis_writes_markdown_json_and_figures(tmp_path):
     probe = football_env.parallel_env(scenario="probe", walker="boxhead", time_limit=0.3)
     pvc = pass_value_correlation(probe, agent, episodes=2, velocities=4, show_progress=False)
     outcomes = probe_scores(probe, agent, episodes=1, show_progress=False)
-    write_probe(pvc, outcomes, tmp_path, None, {"opponent": "chase"})
+    write_probe(pvc, outcomes, tmp_path, None, {"opponent": "random"})
 
     priors = {"follow": _agent(env, 1), "shoot": _agent(env, 2)}
-    games = play(env, agent, games=2, opponent=opponent_policy("chase"), priors=priors,
-                 show_progress=False)
+    games = play(env, agent, games=2, opponents=opponent_policies("random", env),
+                 priors=priors, show_progress=False)
     assert games[0].core.shape == (games[0].recording.n_steps, 2, 32)
     assert set(games[0].priors) == {"follow", "shoot"}
     analyse(games, tmp_path, horizons=(5,), features=["agent_closest_to_ball",

@@ -10,9 +10,17 @@ import pytest
 import football_env
 from baselines.analysis.agent import HistoryAgent
 from baselines.analysis.knowledge import build_dataset
-from baselines.analysis.policies import ball_chaser_policy
 from baselines.analysis.prior_kl import event_triggered, event_triggered_kl, kicks, write_prior_kl
-from baselines.analysis.rollout import opponent_policy, play
+from baselines.analysis.rollout import play
+
+
+def _chaser(observation) -> np.ndarray:
+    """BoxHead (roll, steer, kick): turn to the ball, roll at it, kick within 1 m."""
+    ball = np.asarray(observation["ball_ego_position"], float).ravel()
+    angle = np.arctan2(ball[1], ball[0])
+    roll = -1.0 if abs(angle) < 0.6 else -0.2  # negative roll drives the BoxHead forwards
+    kick = 1.0 if np.hypot(ball[0], ball[1]) < 1.0 else -1.0
+    return np.array([roll, -np.clip(angle, -1.0, 1.0), kick], np.float32)
 
 
 def test_event_triggered_windows_are_centred_and_padded_with_nan():
@@ -24,12 +32,11 @@ def test_event_triggered_windows_are_centred_and_padded_with_nan():
 @pytest.fixture(scope="module")
 def games():
     env = football_env.parallel_env(walker="boxhead", team_size=1, time_limit=4.0)
-    space = env.action_space("home_0")
 
     def chase(history):
         o = history[-1]
         rows = [{k: v[i] for k, v in o.items()} for i in range(len(o["ball_ego_position"]))]
-        mean = np.stack([ball_chaser_policy("", r, space) for r in rows]).astype(float)
+        mean = np.stack([_chaser(r) for r in rows]).astype(float)
         return mean, np.full(mean.shape, 0.05), np.tile([1.0, -1.0], (len(rows), 1))
 
     def still(history):
@@ -39,7 +46,7 @@ def games():
     agent = HistoryAgent(chase, channels=("scoring", "conceding"))
     priors = {"same": HistoryAgent(chase), "still": HistoryAgent(still)}
     # seed 1: the chaser reaches and kicks the ball within the 4 s
-    return play(env, agent, 1, seed=1, opponent=opponent_policy("chase"), priors=priors,
+    return play(env, agent, 1, seed=1, opponents={"away_0": _chaser}, priors=priors,
                 show_progress=False)
 
 
