@@ -67,3 +67,33 @@ def test_stack_frames_concatenates_the_last_five_frames_oldest_first():
 
 def test_significance_marks_follow_the_papers_table():
     assert [stars(p) for p in (1e-4, 5e-3, 0.03, 0.07, 0.5)] == ["***", "**", "*", ".", ""]
+
+
+def test_the_knowledge_report_finds_a_game_feature_planted_in_one_unit(tmp_path):
+    """Whole pipeline (features from a recording, dataset, probes, selectivity, report):
+    the players wander at random, raw observations are noise, one core unit carries
+    'agent in away half'."""
+    import json
+
+    from baselines.analysis.knowledge import analyse
+    from baselines.analysis.rollout import Rollout
+    from tests.analysis.staging import Stage
+
+    rng = np.random.default_rng(1)
+    t = 240
+    stage = Stage(t)
+    stage.player_pos[:, :, 0] = rng.uniform(-18.0, 18.0, (t, 4))
+    rec = stage.build()
+    away_half = rec.player_pos[:, :2, 0] > 0  # (T, 2) for the home players
+    core = 0.5 * rng.standard_normal((t, 2, 8))
+    core[:, :, PLANTED] = np.where(away_half, 1.0, -1.0) + 0.2 * rng.standard_normal((t, 2))
+    zeros = np.zeros((t, 2, 3))
+    rollout = Rollout(rec, (0, 1), rng.standard_normal((t, 2, 6)), zeros, zeros + 1.0, core,
+                      None)
+    analyse([rollout], tmp_path, horizons=(), features=["agent_in_away_half"], mlp=False,
+            tsne_samples=0, show_progress=False)
+    data = json.loads((tmp_path / "knowledge.json").read_text())
+    row = data["probes"]["agent_in_away_half"]
+    assert row["lr_core"]["mean"] > 0.95 and row["lr_raw"]["mean"] < 0.65
+    assert data["selectivity"]["agent_in_away_half"]["unit"] == PLANTED
+    assert "Agent in away half" in (tmp_path / "knowledge.md").read_text()
