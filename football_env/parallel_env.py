@@ -10,36 +10,38 @@ moves (``validation.check_action``).
 ``step()`` (reset values in brackets), so vectorising libraries can build their info
 arrays from any step:
 
-=================== ============================ ===========================================
-key                 type                         meaning
-=================== ============================ ===========================================
-``score``           ndarray int64 (2,) [0, 0]    goals (home, away) so far
-``physics_unstable`` bool [False]                MuJoCo reported an instability this step;
-                                                 the episode is truncated for all
-``touched_ball``    bool [False]                 this agent touched the ball this step
-``fallen``          bool [False]                 this agent is fallen (paper's definition)
-``touches``         ndarray bool (n,) [False]    who touched the ball this step,
-                                                 ``possible_agents`` order
-``possession``      int [-1]                     team of the last toucher since kick-off:
-                                                 -1 none, 0 home, 1 away
-``goal_team``       int [-1]                     -1 no goal this step, 0 home scored,
-                                                 1 away scored
-``goal_scorer``     int [-1]                     index in ``possible_agents`` of the last
-                                                 toucher before the goal, -1 none
-``match_result``    int [0]                      0 until the episode's last step; then
-                                                 +1 / -1 / 0: this agent's team wins /
-                                                 loses / draws on the score at that moment
-``reward_channels`` dict[str, float] [zeros]     every channel of ``rewards.CHANNELS``
-=================== ============================ ===========================================
+==================== ============================ ===========================================
+key                  type                         meaning
+==================== ============================ ===========================================
+``score``            ndarray int64 (2,) [0, 0]    goals (home, away) so far
+``physics_unstable`` bool [False]                 MuJoCo reported an instability this step;
+                                                  the episode is truncated for all
+``touched_ball``     bool [False]                 this agent touched the ball this step
+``fallen``           bool [False]                 this agent is fallen (paper's definition)
+``touches``          ndarray bool (n,) [False]    who touched the ball this step,
+                                                  ``possible_agents`` order
+``possession``       int [-1]                     team of the last toucher since kick-off:
+                                                  -1 none, 0 home, 1 away
+``goal_team``        int [-1]                     -1 no goal this step, 0 home scored,
+                                                  1 away scored
+``goal_scorer``      int [-1]                     index in ``possible_agents`` of the last
+                                                  toucher before the goal, -1 none
+``match_result``     int [0]                      0 until the episode's last step; then
+                                                  +1 / -1 / 0: this agent's team wins /
+                                                  loses / draws on the score at that moment
+``reward_channels``  dict[str, float] [zeros]     every channel of ``rewards.CHANNELS``
+==================== ============================ ===========================================
 
 Team codes are 0 = home, 1 = away everywhere. ``score`` and ``touches`` are read-only
-arrays shared by the agents of one step. The episode's last step is the one whose
-termination or truncation is True: a time-limit truncation, a goal with
+arrays, new at every reset and step, shared by the agents of that step. The episode's
+last step is the one whose termination or truncation is True: a time-limit truncation, a goal with
 ``terminate_on_goal`` (the scorers win) or a physics blow-up (``physics_unstable``; the
 result is still the score at that moment: drop such episodes if you want only clean
 ones). The env reward stays the game reward (+1 your team scores, -1 it concedes);
-``match_result`` is also the ``match_result`` reward channel (paper Section 3,
-"Football task"). The same table is in ``docs/observations.md``.
+``match_result`` is  also the ``match_result`` reward channel (paper, "Learning
+Framework", "General Training Setup": in the football task players receive +1 / -1 on
+the terminal state when their team wins / loses, 0 for a tie). The same table is in
+``docs/observations.md``.
 """
 
 from __future__ import annotations

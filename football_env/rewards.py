@@ -21,8 +21,9 @@ Definitions follow dm_control's soccer statistics observables where they exist
   have touched the ball, the ball velocity projected on the unit vector from the
   ball to the player's nearest teammate (m/s); 0 otherwise or without teammates.
 * ``match_result``: on the episode's last step +1 / -1 / 0 when the player's team wins /
-  loses / draws on the score at that moment, else 0 (Section 3 "Football task": the game
-  reward includes the match result on the terminal state; the league's payoffs use it).
+  loses / draws on the score at that moment, else 0 (paper, "Learning Framework",
+  "General Training Setup": +1 / -1 / 0 on the terminal state of the football task;
+  the league's payoffs use it).
 """
 
 from __future__ import annotations

@@ -33,7 +33,10 @@ def test_recorded_match_is_consistent_with_the_env(match_file) -> None:
     assert rec.n_steps == int(round(3 / 0.03)) + 1
     assert rec.control_timestep == pytest.approx(0.03)
     np.testing.assert_allclose(np.diff(rec.time), 0.03)
-    assert "territory" in rec.reward_names and rec.rewards.shape == (rec.n_steps, 4, 7)
+    from football_env.rewards import CHANNELS
+
+    assert set(rec.reward_names) == set(CHANNELS)  # match_result included
+    assert rec.rewards.shape == (rec.n_steps, 4, len(CHANNELS))
     assert rec.qpos is not None and np.isfinite(rec.qpos).all()
     np.testing.assert_allclose(np.linalg.norm(rec.player_quat, axis=-1), 1.0, atol=1e-5)
     assert np.all(rec.pitch == rec.pitch[0]) and rec.pitch[0, 0] > rec.pitch[0, 1] > 0

@@ -1,5 +1,6 @@
 """The info contract: the same keys with the same types at reset and every step, and the
-match result on the episode's last step (paper Section 3, "Football task")."""
+match result on the episode's last step (paper, "Learning Framework", "General Training
+Setup")."""
 
 from __future__ import annotations
 

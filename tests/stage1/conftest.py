@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from baselines.mocap import HumanoidKinematics
+from baselines.stage1.config import Stage1Config
 from baselines.stage1.io import default_mocap_dir
 from football_env.scene import Scene
 
@@ -19,4 +20,5 @@ def mocap_dir():
 
 @pytest.fixture(scope="session")
 def kin():
-    return HumanoidKinematics(Scene(1, 0))
+    # Stage 1's own body (its config default), not the football scene's default
+    return HumanoidKinematics(Scene(1, 0, walker_version=Stage1Config().walker_version))
