@@ -6,6 +6,7 @@ import pytest
 
 from baselines.mocap import HumanoidKinematics
 from baselines.mocap.paths import default_mocap_dir
+from baselines.stage1.config import Stage1Config
 from football_env.scene import Scene
 
 
@@ -19,5 +20,5 @@ def mocap_dir():
 
 @pytest.fixture(scope="session")
 def kin():
-    """Kinematics of Stage 1's default body, the paper's 2019 CMU humanoid."""
-    return HumanoidKinematics(Scene(1, 0, walker_version="2019"))
+    # Stage 1's own body (its config default), not the football scene's default
+    return HumanoidKinematics(Scene(1, 0, walker_version=Stage1Config().walker_version))
