@@ -141,7 +141,9 @@ class FootballParallelEnv(ParallelEnv):
         self._renderer = (MatchRenderer(self.game.scene.model, render_mode, render_width,
                                         render_height) if render_mode is not None else None)
         self.flatten_observations = flatten_observations
-        self._rng = np.random.default_rng()
+        # drawn at the first unseeded reset (Gymnasium's convention), so copies made by
+        # pickling an env that was never reset (SuperSuit's concat_vec_envs) differ
+        self._rng: np.random.Generator | None = None
         self._dict_space = self.game.observations.space()
         self.observation_keys: tuple[str, ...] = tuple(self._dict_space.spaces)
         self._num_actuators = self.game.scene.num_actuators
@@ -188,7 +190,7 @@ class FootballParallelEnv(ParallelEnv):
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a dict with keys among {list(PLACEMENT_KEYS)} "
                             f"or None, got {type(options).__name__}")
-        if seed is not None:
+        if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
         self.game.reset(self._rng, dict(options) if options else None)
         self.agents = list(self.possible_agents)
@@ -325,7 +327,7 @@ class FootballParallelEnv(ParallelEnv):
         d = self.game.scene.data
         return {
             "kwargs": self._kwargs,
-            "rng": self._rng.bit_generator.state,
+            "rng": None if self._rng is None else self._rng.bit_generator.state,
             "game_rng": self.game.rng.bit_generator.state,
             "agents": list(self.agents),
             "has_reset": self._has_reset,
@@ -343,7 +345,9 @@ class FootballParallelEnv(ParallelEnv):
         import mujoco
 
         self.__init__(**state["kwargs"])
-        self._rng.bit_generator.state = state["rng"]
+        if state["rng"] is not None:
+            self._rng = np.random.default_rng()
+            self._rng.bit_generator.state = state["rng"]
         self.game.rng = np.random.default_rng()
         self.game.rng.bit_generator.state = state["game_rng"]
         self.agents = state["agents"]
