@@ -152,21 +152,28 @@ def check_action(agent: str, action: Any, size: int) -> np.ndarray:
     NumPy-convertible float type). Rejected: complex, strings and objects, masked
     arrays, bfloat16 (whose conversion would silently round), NaN / inf, wrong shapes.
     """
-    if type(action) is not np.ndarray or action.dtype.kind not in _NUMERIC_KINDS:
-        problem = _dtype_problem(action)
+    return check_actions(action, (size,), f"action for {agent!r}")
+
+
+def check_actions(actions: Any, shape: tuple[int, ...], what: str = "actions") -> np.ndarray:
+    """``actions`` as float64 of ``shape`` clipped to [-1, 1], or a ``ValueError`` that starts
+    with ``what``: ``check_action``'s rules for a whole batch (the vector envs use it)."""
+    if type(actions) is not np.ndarray or actions.dtype.kind not in _NUMERIC_KINDS:
+        problem = _dtype_problem(actions)
         if problem is not None:
-            raise ValueError(f"action for {agent!r} is {problem}")
+            raise ValueError(f"{what} is {problem}")
         try:
-            action = np.asarray(action)
+            actions = np.asarray(actions)
         except (TypeError, ValueError, RuntimeError) as error:
-            raise ValueError(f"action for {agent!r} must be {size} real numbers, "
-                             f"got {action!r}") from error
-        if action.dtype.kind not in _NUMERIC_KINDS:
-            raise ValueError(f"action for {agent!r} must be numeric (real numbers), got "
-                             f"dtype {action.dtype}: {action!r}")
-    if action.shape != (size,):
-        raise ValueError(f"action for {agent!r} must have shape ({size},), got {action.shape}")
-    array = action.astype(np.float64)
+            raise ValueError(f"{what} must be real numbers of shape {shape}, "
+                             f"got {actions!r}") from error
+        if actions.dtype.kind not in _NUMERIC_KINDS:
+            raise ValueError(f"{what} must be numeric (real numbers), got "
+                             f"dtype {actions.dtype}: {actions!r}")
+    if actions.shape != shape:
+        raise ValueError(f"{what} must have shape {shape}, got {actions.shape}")
+    array = actions.astype(np.float64)
     if not np.isfinite(array).all():
-        raise ValueError(f"action for {agent!r} contains NaN or inf: {array}")
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise ValueError(f"{what} contains NaN or inf (first at index {bad})")
     return np.clip(array, -1.0, 1.0, out=array)

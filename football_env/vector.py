@@ -67,7 +67,7 @@ from football_env import rewards as reward_channels
 from football_env.game import FootballGame, check_placement
 from football_env.parallel_env import FootballParallelEnv, agent_names
 from football_env.scenarios import with_scenario
-from football_env.validation import _NUMERIC_KINDS, _dtype_problem
+from football_env.validation import check_actions
 
 
 def default_num_threads() -> int:
@@ -120,29 +120,6 @@ def replicate(template, n: int, chunks: Sequence[np.ndarray], replica: Callable)
         for j in chunk[1:]:
             items[j] = replica(first, True)
     return items
-
-
-def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """``actions`` as float64 of ``shape`` clipped to [-1, 1], or ``ValueError`` naming the
-    problem: ``validation.check_action``'s rules (real numbers only, no masked arrays or
-    bfloat16, finite) for a whole batch."""
-    if type(actions) is not np.ndarray or actions.dtype.kind not in _NUMERIC_KINDS:
-        problem = _dtype_problem(actions)
-        if problem is not None:
-            raise ValueError(f"actions are {problem}")
-        try:
-            actions = np.asarray(actions)
-        except (TypeError, ValueError, RuntimeError) as error:
-            raise ValueError(f"actions must be real numbers of shape {shape}") from error
-        if actions.dtype.kind not in _NUMERIC_KINDS:
-            raise ValueError(f"actions must be real numbers, got dtype {actions.dtype}")
-    if actions.shape != shape:
-        raise ValueError(f"actions must have shape {shape}, got {actions.shape}")
-    array = actions.astype(np.float64)
-    if not np.isfinite(array).all():
-        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
-        raise ValueError(f"actions contain NaN or inf (first at index {bad})")
-    return np.clip(array, -1.0, 1.0, out=array)
 
 
 def seed_list(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
