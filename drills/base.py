@@ -274,9 +274,8 @@ class DrillEnv(gym.Env):
         if self._renderer is None:
             return None
         s = self.scene
-        aim = s.ball_pos() if self.uses_ball else s.player_pos()[0]
         markers = self._markers()
-        return self._renderer.render(s.data, aim, s.pitch.half_length,
+        return self._renderer.render(s.data, s.pitch.half_length, s.pitch.half_width,
                                      decorate=lambda scn: draw_markers(scn, markers))
 
     def close(self) -> None:

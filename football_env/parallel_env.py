@@ -54,7 +54,8 @@ class FootballParallelEnv(ParallelEnv):
         the player's heading frame, exactly determined as the paper says) or
         "dm_control" (dm_control's projection ``xy @ xmat[:2, :2]``).
       render_mode: None, "rgb_array" or "human".
-      render_width, render_height: frame size in pixels.
+      render_width, render_height: frame size in pixels (default 960 x 540); the broadcast
+        camera frames the whole arena, both goals included.
     """
 
     metadata = {
@@ -78,8 +79,8 @@ class FootballParallelEnv(ParallelEnv):
         spawner=uniform_spawn,
         arena_frame: str = "heading",
         render_mode: str | None = None,
-        render_width: int = 640,
-        render_height: int = 480,
+        render_width: int = 960,
+        render_height: int = 540,
     ):
         self._kwargs = {k: v for k, v in locals().items() if k != "self"}
         view_keys = ("flatten_observations", "render_mode", "render_width", "render_height")
@@ -226,7 +227,7 @@ class FootballParallelEnv(ParallelEnv):
         if self._renderer is None:
             return None
         scene = self.game.scene
-        return self._renderer.render(scene.data, scene.ball_pos(), scene.pitch.half_length)
+        return self._renderer.render(scene.data, scene.pitch.half_length, scene.pitch.half_width)
 
     def render_qpos(self, qpos: np.ndarray, pitch: dict[str, float]) -> np.ndarray:
         """Renders a recorded configuration (qpos, and ``pitch()`` of its episode)."""

@@ -119,7 +119,10 @@ class Scene:
         arena = soccer.Pitch(
             size=constants.BUILD_HALF_SIZE, goal_size=constants.GOAL_SIZE, field_box=True
         )
-        ball = soccer.regulation_soccer_ball()
+        # dm_control soccer's balls: the regulation ball (0.117 m, 0.45 kg) for humanoids and
+        # its default ``SoccerBall`` (0.35 m, 0.045 kg) for BoxHeads, whose 0.35 m wheel
+        # jams a regulation ball under it (``soccer.load``)
+        ball = soccer.regulation_soccer_ball() if walker == "humanoid" else soccer.SoccerBall()
         players, walkers = [], []
         for i in range(self.num_players):
             team = "home" if i < num_home else "away"

@@ -165,7 +165,7 @@ def test_rgb_render_shows_the_target():
         env.target_velocity = np.zeros(2)
         frame = env.render()
         s = env.scene
-        plain = env._renderer.render(s.data, s.player_pos()[0], s.pitch.half_length)
+        plain = env._renderer.render(s.data, s.pitch.half_length, s.pitch.half_width)
     finally:
         env.close()
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8

@@ -12,11 +12,11 @@ DOCS = Path(__file__).resolve().parents[2] / "docs" / "observations.md"
 
 
 def test_rgb_array_frames_are_real_and_follow_the_state():
-    env = football_env.parallel_env(render_mode="rgb_array", render_width=160, render_height=120)
+    env = football_env.parallel_env(render_mode="rgb_array", render_width=320, render_height=180)
     try:
         env.reset(seed=0)
         first = env.render()
-        assert first.shape == (120, 160, 3) and first.dtype == np.uint8
+        assert first.shape == (180, 320, 3) and first.dtype == np.uint8
         assert first.std() > 10  # not a blank image
         state = env.match_state()
         for _ in range(15):
@@ -26,7 +26,7 @@ def test_rgb_array_frames_are_real_and_follow_the_state():
         def changed(frame):  # share of pixels that differ from the first frame
             return float((np.abs(frame.astype(int) - first.astype(int)) > 8).any(axis=2).mean())
 
-        assert changed(moved) > 0.005
+        assert changed(moved) > 0.002
         replayed = env.render_qpos(state["qpos"], env.pitch())
         assert changed(replayed) < 0.001
     finally:

@@ -1,0 +1,138 @@
+"""The policy registry: what can play a football agent, by name or by file.
+
+``resolve_policy(spec, env, agent)`` returns a callable ``policy(observation) -> action`` with
+``reset()`` for one agent of a football env. ``spec`` is
+
+* ``"random"``: uniform random actions (the paper's weakest evaluator, Section 3.4);
+* a scripted bot name (``football_env.bots``: ``chaser``, ``chaser_shooter``, ``defender``;
+  BoxHead walker only);
+* a path to an exported policy (``NAME.json`` + ``NAME.safetensors``), loaded in NumPy with
+  ``baselines.policy.load_policy`` (imported only then; no torch needed).
+
+Used by the main command (``python -m football_env --home ... --away ...``) and the league's
+evaluator pool.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from football_env import bots
+
+
+class Policy(Protocol):
+    """One agent's policy: ``policy(observation) -> action``; ``reset()`` at every episode."""
+
+    def __call__(self, observation: Any) -> np.ndarray: ...
+
+    def reset(self) -> None: ...
+
+
+class RandomPolicy:
+    """Uniform random actions in the agent's action space (seeded)."""
+
+    def __init__(self, action_space: Any, seed: int | None = None):
+        self.action_space = action_space
+        self._rng = np.random.default_rng(seed)
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        low, high = self.action_space.low, self.action_space.high
+        return self._rng.uniform(low, high).astype(self.action_space.dtype)
+
+    def reset(self) -> None:
+        """Random actions keep no episode state."""
+
+    def __repr__(self) -> str:
+        return "RandomPolicy()"
+
+
+#: Registered policy names and what they are (bots play the BoxHead only).
+POLICIES: dict[str, str] = {
+    "random": "uniform random actions (any walker; humanoids collapse within seconds)",
+    "chaser": "scripted BoxHead bot: drives at the ball and through it",
+    "chaser_shooter": "scripted BoxHead bot: gets behind the ball and drives it at the goal",
+    "defender": "scripted BoxHead bot: guards its goal, clears the ball when it comes close",
+}
+
+
+def _walker_of(env: Any) -> str | None:
+    config = getattr(env, "config", None) or {}
+    return config.get("walker")
+
+
+def load_policy_file(path: str | Path) -> Policy:
+    """An exported policy (``.json`` + ``.safetensors``) via ``baselines.policy.load_policy``."""
+    try:
+        module = importlib.import_module("baselines.policy")
+    except ModuleNotFoundError as error:
+        raise ModuleNotFoundError(
+            f"policy file {str(path)!r} needs baselines.policy (the exported-policy loader), "
+            "which this installation lacks; install humanoid-football with its baselines "
+            'and the npmp extra: pip install "humanoid-football[npmp]"') from error
+    return module.load_policy(path)
+
+
+def is_policy_file(spec: str) -> bool:
+    """True when ``spec`` names an exported policy file (with or without its suffix)."""
+    path = Path(spec)
+    if path.suffix in (".json", ".safetensors"):
+        return True
+    return path.with_suffix(".json").exists() and path.with_suffix(".safetensors").exists()
+
+
+def resolve_policy(spec: str, env: Any, agent: str, seed: int | None = None) -> Policy:
+    """The policy ``spec`` (a registered name or an exported policy file) for ``agent``.
+
+    Raises ``ValueError`` for unknown names and for bots asked to play a humanoid, and
+    ``FileNotFoundError`` for a policy file that does not exist.
+    """
+    if spec == "random":
+        return RandomPolicy(env.action_space(agent), seed)
+    if spec in bots.BOTS:
+        walker = _walker_of(env)
+        if walker not in (None, "boxhead"):
+            raise ValueError(f"{spec!r} is a scripted BoxHead bot; the env's walker is "
+                             f"{walker!r} (use walker='boxhead', or 'random' or a policy file)")
+        return bots.make_bot(spec, env.action_space(agent))
+    if is_policy_file(spec):
+        stem = Path(spec).with_suffix("")
+        if not stem.with_suffix(".json").exists():
+            raise FileNotFoundError(f"policy file {str(stem.with_suffix('.json'))!r} not found")
+        policy = load_policy_file(stem.with_suffix(".json"))
+        _check_policy_fits(policy, env, agent, spec)
+        return policy
+    raise ValueError(f"unknown policy {spec!r}: expected one of {sorted(POLICIES)} or the "
+                     "path of an exported policy (NAME.json next to NAME.safetensors)")
+
+
+def _check_policy_fits(policy: Any, env: Any, agent: str, spec: str) -> None:
+    """Compares an exported policy's metadata (if it has any) with the env."""
+    metadata = getattr(policy, "metadata", None) or {}
+    walker = _walker_of(env)
+    if walker and metadata.get("walker") not in (None, walker):
+        raise ValueError(f"policy {spec!r} plays the {metadata['walker']!r} walker; the env's "
+                         f"walker is {walker!r} (pass --walker {metadata['walker']})")
+    size = metadata.get("action_size")
+    shape = env.action_space(agent).shape
+    if size is not None and (int(size),) != tuple(shape):
+        raise ValueError(f"policy {spec!r} outputs {size} actions; {agent} takes {shape}")
+
+
+def team_policies(specs: str, env: Any, team: str, seed: int | None = None
+                  ) -> dict[str, Policy]:
+    """Policies for every player of ``team`` ("home" / "away") from a comma-separated list
+    of specs, used in player order and repeated when shorter than the team."""
+    names = [s.strip() for s in specs.split(",") if s.strip()]
+    if not names:
+        raise ValueError(f"no policy given for the {team} team")
+    agents = [a for a in env.possible_agents if a.startswith(f"{team}_")]
+    seeds = np.random.SeedSequence(seed).spawn(len(agents))
+    return {agent: resolve_policy(names[i % len(names)], env, agent,
+                                  seed=int(seeds[i].generate_state(1)[0]))
+            for i, agent in enumerate(agents)}
+
+
