@@ -165,6 +165,13 @@ class MatchRenderer:
         self._viewer.sync()
         return None
 
+    def resize(self, width: int, height: int) -> None:
+        """Renders later frames at ``width`` x ``height`` (the GL context is made again)."""
+        if (width, height) != (self.width, self.height) and self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self.width, self.height = width, height
+
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()

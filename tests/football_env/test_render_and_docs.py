@@ -49,7 +49,28 @@ def test_match_command_plays_and_reports(tmp_path, capsys):
                     "--height", "64", "--video-every", "4"])
     assert summary["steps"] == 20
     assert video.stat().st_size > 1000
-    assert "final score" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "final score" in out
+    assert "home [chaser_shooter,defender] vs away [chaser_shooter,defender]" in out
+    assert "rendering  osmesa" in out or "rendering  egl" in out  # which backend renders
+
+
+def test_match_command_says_random_humanoids_collapse(capsys):
+    main(["--walker", "humanoid", "--time-limit", "0.3", "--video", ""])
+    assert "humanoids acting at random collapse" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="BoxHead bot"):
+        main(["--walker", "humanoid", "--home", "chaser", "--time-limit", "0.3", "--video", ""])
+
+
+def test_scoreboard_overlay_and_whole_pitch_framing():
+    from football_env.render import fit_distance, overlay_scoreboard
+
+    frame = np.zeros((180, 320, 3), np.uint8)
+    drawn = overlay_scoreboard(frame, (2, 1), 75.0)
+    assert drawn[:20, :120].any() and not drawn[60:].any()  # text box top left only
+    # a longer pitch needs a more distant camera; a wider frame a closer one
+    assert fit_distance(20, 12, 45, 16 / 9) > fit_distance(15, 12, 45, 16 / 9)
+    assert fit_distance(20, 12, 45, 16 / 9) < fit_distance(20, 12, 45, 4 / 3)
 
 
 @pytest.mark.slow

@@ -1,0 +1,78 @@
+"""Scripted BoxHead bots and the policy registry (football_env.bots, football_env.policies)."""
+
+import numpy as np
+import pytest
+
+import football_env
+from football_env import bots
+from football_env.policies import resolve_policy, team_policies
+
+
+def _obs(ball, goal=(10.0, 0.0), own=(-10.0, 0.0)):
+    """A BoxHead observation with the keys the bots read (egocentric, at rest)."""
+    return {"ball_ego_position": np.array([*ball, 0.0]),
+            "opponent_goal_mid": np.array([*goal, 0.0]),
+            "team_goal_mid": np.array([*own, 0.0]),
+            "sensors_gyro": np.zeros(3), "world_zaxis": np.array([0.0, 0.0, 1.0]),
+            "sensors_velocimeter": np.zeros(3)}
+
+
+def test_shooter_behind_the_ball_drives_through_it_and_goes_round_it_from_the_front():
+    shooter = bots.make_bot("chaser_shooter")
+    roll, steer, _ = shooter(_obs(ball=(2.0, 0.0)))  # ball straight between me and the goal
+    assert roll == -1.0 and abs(steer) < 0.05  # full speed ahead (negative roll = forward)
+    # ball behind me, goal beyond it: never drive straight back through the ball
+    roll, steer, _ = shooter(_obs(ball=(-2.0, 0.0), goal=(-12.0, 0.0)))
+    assert roll > -0.5 or abs(steer) > 0.5
+    # the ball is between me and my own goal: go round it (aim point beside the ball)
+    ball = np.array([2.0, 0.0])
+    view = bots.View.of(_obs(ball=ball, goal=(-8.0, 0.0)))
+    action = bots.shoot_at(view, view.goal)
+    assert abs(action[1]) > 0.2  # turning off the line through the ball
+
+
+def test_defender_holds_a_post_between_ball_and_own_goal():
+    defender = bots.make_bot("defender")
+    # ball 22 m upfield, own goal 2 m behind: its post is 6 m out on the goal-ball line
+    roll, steer, _ = defender(_obs(ball=(20.0, 0.0), own=(-2.0, 0.0)))
+    assert roll < -0.5 and abs(steer) < 0.05
+    # standing on its post it stays, facing the ball
+    roll, _, _ = defender(_obs(ball=(20.0, 0.0), own=(-6.0, 0.0)))
+    assert roll == 0.0
+    # a nearby ball with the defender goal-side of it: it clears (drives at the ball)
+    roll, _, _ = defender(_obs(ball=(1.5, 0.0), own=(-6.0, 0.0)))
+    assert roll < -0.5
+
+
+def test_bots_check_walker_and_observation():
+    humanoid = football_env.parallel_env(team_size=1)
+    with pytest.raises(ValueError, match="BoxHead"):
+        resolve_policy("chaser", humanoid, "home_0")
+    with pytest.raises(ValueError, match="BoxHead"):
+        bots.make_bot("defender", humanoid.action_space("home_0"))
+    with pytest.raises(ValueError, match="unknown policy 'kicker'"):
+        resolve_policy("kicker", humanoid, "home_0")
+    with pytest.raises(FileNotFoundError, match="nothing.json"):
+        resolve_policy("/no/such/nothing.json", humanoid, "home_0")
+    with pytest.raises(TypeError, match="Dict observations"):
+        bots.make_bot("chaser")(np.zeros(30))
+    random = resolve_policy("random", humanoid, "home_0", seed=0)
+    assert humanoid.action_space("home_0").contains(random(None))
+
+
+def test_team_policies_in_player_order_repeat_for_larger_teams():
+    env = football_env.parallel_env(team_size=3, walker="boxhead")
+    team = team_policies("chaser_shooter,defender", env, "away")
+    assert [p.name for p in team.values()] == ["chaser_shooter", "defender", "chaser_shooter"]
+    assert list(team) == ["away_0", "away_1", "away_2"]
+
+
+def test_chaser_shooter_scores_against_an_idle_opponent():
+    env = football_env.parallel_env(team_size=1, walker="boxhead", time_limit=15.0,
+                                    terminate_on_goal=True)
+    shooter = bots.make_bot("chaser_shooter", env.action_space("home_0"))
+    obs, infos = env.reset(seed=3)
+    while env.agents:
+        obs, _, _, _, infos = env.step({"home_0": shooter(obs["home_0"]),
+                                        "away_0": np.array([0.0, 0.0, -1.0])})
+    assert tuple(infos["home_0"]["score"]) == (1, 0)
