@@ -34,6 +34,8 @@ def test_rgb_array_frames_are_real_and_follow_the_state():
 
 
 def test_every_observation_and_match_state_key_is_documented():
+    if not DOCS.exists():  # run from an installed wheel (.ci/wheel_check.sh): no docs folder
+        pytest.skip(f"{DOCS} not found (tests run outside the repository)")
     text = DOCS.read_text()
     env = football_env.parallel_env()
     env.reset(seed=0)
