@@ -2,8 +2,9 @@
 
     python examples/analysis_report.py --matches 4 --time-limit 10 --out runs/analysis
 
-Replace ``random_policy`` with your agent: the recorder only reads the env, so the same
-files and report work for any learner.
+Pass your agents as ``policies`` (agent -> ``policy(observation) -> action``, see
+``football_env.policies``; here uniform random): the recorder only reads the env, so the
+same files and report work for any learner.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ import argparse
 from pathlib import Path
 
 import football_env
-from baselines.analysis.policies import random_policy
 from baselines.analysis.recorder import RecordingWrapper, play_episode
 from baselines.analysis.report import write_report
 
@@ -29,7 +29,7 @@ def main() -> None:
                            metadata={"teams": {"home": "random_a", "away": "random_b"}})
     try:
         for seed in range(args.matches):
-            play_episode(env, random_policy, seed=seed)
+            play_episode(env, seed=seed)
     finally:
         env.close()
     print(write_report(env.paths, args.out / "report"))

@@ -10,7 +10,15 @@ starting point and an API smoke test, not a reproduction.
 
 Writes ``<out>/model.zip`` (atomically: a temporary file, then a rename) every
 ``--checkpoint-every`` steps and at the end, then prints the evaluation: mean episode
-return, the paper's fitness (sum of ``info["fitness"]``) and episode length.
+return, the paper's fitness (sum of ``info["fitness"]``), episode length, the share of
+episodes in which the ball was touched and each reward channel's episode sum, for the trained
+agent and for uniform random actions on the same episodes.
+
+Equal returns are expected when no policy reaches the ball: the ball drills' rewards
+(Dribble: ball close to the target) depend on the ball only, which stays where it was
+placed until touched; the 3 s ``--smoke`` episodes are too short for a 2048-step agent to
+reach it, so trained and random return the same and the printout says so. The shaping
+channels (``velocity_player_to_ball``) still show that the two policies act differently.
 """
 
 from __future__ import annotations
@@ -26,9 +34,9 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
-from tqdm import tqdm
 
 import drills
+from baselines.common.progress import progress
 
 ALGORITHMS = {"ppo": PPO, "sac": SAC}
 
@@ -43,16 +51,16 @@ def save_atomically(model, path: Path) -> None:
 
 
 class ProgressAndCheckpoint(BaseCallback):
-    """A tqdm bar over environment steps, and a checkpoint every ``every`` steps."""
+    """A progress bar over environment steps, and a checkpoint every ``every`` steps."""
 
     def __init__(self, total: int, path: Path, every: int):
         super().__init__()
         self.total, self.path, self.every = total, path, every
-        self.bar: tqdm | None = None
+        self.bar = None
         self._last_saved = 0
 
     def _on_training_start(self) -> None:
-        self.bar = tqdm(total=self.total, unit="step", desc="training", mininterval=2.0)
+        self.bar = progress(total=self.total, unit="step", desc="training")
 
     def _on_step(self) -> bool:
         self.bar.update(self.training_env.num_envs)
@@ -84,22 +92,31 @@ class RandomAgent:
         return self.action_space.sample(), None
 
 
-def evaluate(model, env_fn, episodes: int, seed: int) -> dict[str, float]:
-    """Deterministic episodes: mean return, mean fitness, mean length."""
+def evaluate(model, env_fn, episodes: int, seed: int) -> dict:
+    """Deterministic episodes: mean return, fitness and length, the share of episodes with a
+    ball touch, and the mean episode sum of every reward channel."""
     env = env_fn()
-    returns, fitness, lengths = [], [], []
+    returns, fitness, lengths, touched = [], [], [], []
+    channels: dict[str, list[float]] = {}
     for k in range(episodes):
         obs, _ = env.reset(seed=seed + k)
-        done, total, fit, steps = False, 0.0, 0.0, 0
+        done, total, fit, steps, touch = False, 0.0, 0.0, 0, False
+        sums: dict[str, float] = {}
         while not done:
             action, _ = model.predict(obs, deterministic=True)
             obs, reward, terminated, truncated, info = env.step(action)
             total, fit, steps = total + reward, fit + info["fitness"], steps + 1
+            touch = touch or bool(info.get("touched_ball", False))
+            for name, value in info.get("reward_channels", {}).items():
+                sums[name] = sums.get(name, 0.0) + float(value)
             done = terminated or truncated
-        returns.append(total), fitness.append(fit), lengths.append(steps)
+        returns.append(total), fitness.append(fit), lengths.append(steps), touched.append(touch)
+        for name, value in sums.items():
+            channels.setdefault(name, []).append(value)
     env.close()
     return {"return": float(np.mean(returns)), "fitness": float(np.mean(fitness)),
-            "length": float(np.mean(lengths))}
+            "length": float(np.mean(lengths)), "touched": float(np.mean(touched)),
+            "channels": {k: float(np.mean(v)) for k, v in channels.items()}}
 
 
 def parse_shaping(items: list[str]) -> dict[str, float]:
@@ -113,7 +130,11 @@ def parse_shaping(items: list[str]) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    from football_env.cli import DefaultsHelpFormatter
+
+    parser = argparse.ArgumentParser(prog="examples/train_drill_sb3.py",
+                                     description=__doc__.split("\n\n")[0],
+                                     formatter_class=DefaultsHelpFormatter)
     parser.add_argument("--env", default="HumanoidDribble-v0", choices=sorted(drills.DRILLS))
     parser.add_argument("--algo", default="ppo", choices=sorted(ALGORITHMS))
     parser.add_argument("--timesteps", type=int, default=1_000_000)
@@ -163,10 +184,17 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     baseline = evaluate(RandomAgent(reloaded.action_space, args.seed), env_fn,
                         args.eval_episodes, seed=10_000 + args.seed)
     for name, scores in (("trained", result), ("random", baseline)):
+        channels = ", ".join(f"{k} {v:.3f}" for k, v in scores["channels"].items())
         print(f"eval {name:8s} over {args.eval_episodes} episode(s): return "
               f"{scores['return']:.3f}, fitness {scores['fitness']:.3f}, "
-              f"length {scores['length']:.0f} steps")
-    return {**result, "random_fitness": baseline["fitness"]}
+              f"length {scores['length']:.0f} steps, ball touched in "
+              f"{scores['touched']:.0%} of episodes; channel sums: {channels}")
+    if np.isclose(result["return"], baseline["return"]) and not (
+            result["touched"] or baseline["touched"]):
+        print("note: equal returns because neither policy reached the ball: this drill's "
+              "reward depends on the ball alone, which stays put until touched (train longer, "
+              "or add shaping such as --shaping velocity_player_to_ball=0.1)")
+    return {**result, "random_fitness": baseline["fitness"], "random_return": baseline["return"]}
 
 
 if __name__ == "__main__":

@@ -18,27 +18,26 @@ from typing import Any
 
 import football_env
 from football_env import constants
+from football_env.cli import DefaultsHelpFormatter
 from football_env.policies import POLICIES, team_policies
-from football_env.render import overlay_scoreboard
+from football_env.render import HARDWARE_SIZE, SOFTWARE_SIZE, overlay_scoreboard
 
 #: The best team the project ships, per walker (player order; repeated for larger teams).
 DEFAULT_TEAMS = {"boxhead": "chaser_shooter,defender", "humanoid": "random"}
-#: Default frame sizes on a GPU and on a CPU rasteriser (OSMesa, llvmpipe), where the
-#: larger one takes ~2 s per frame.
-HARDWARE_SIZE, SOFTWARE_SIZE = (960, 540), (640, 360)
 
 
 def _parse(argv=None) -> argparse.Namespace:
-    names = ", ".join(f"{k} ({v})" for k, v in POLICIES.items())
+    names = ", ".join(POLICIES)
+    teams = "; ".join(f"{walker}: {team}" for walker, team in DEFAULT_TEAMS.items())
     parser = argparse.ArgumentParser(
         prog="python -m football_env", description=__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=DefaultsHelpFormatter)
     parser.add_argument("--walker", default="boxhead", choices=["boxhead", "humanoid"],
                         help="body of every player (the scripted bots play the BoxHead)")
     parser.add_argument("--home", default=None,
-                        help=f"home team policies: {names}, or a policy file; comma-separated "
-                             "in player order (default: the walker's best shipped team, "
-                             f"{DEFAULT_TEAMS})")
+                        help=f"home team policies: {names}, or an exported policy file "
+                             "(NAME.json + NAME.safetensors); comma-separated in player order "
+                             f"(default: the walker's best shipped team, {teams})")
     parser.add_argument("--away", default=None, help="away team policies, as --home")
     parser.add_argument("--team-size", type=int, default=2, help="players per team")
     parser.add_argument("--time-limit", type=float, default=constants.TRAINING_TIME_LIMIT,
@@ -106,11 +105,10 @@ def main(argv=None) -> dict:
     home_spec = args.home or DEFAULT_TEAMS[args.walker]
     away_spec = args.away or DEFAULT_TEAMS[args.walker]
     writer = _video_writer(args.video, fps=1.0 / (constants.CONTROL_TIMESTEP * args.video_every))
-    size_given = args.width is not None or args.height is not None
-    width, height = args.width or HARDWARE_SIZE[0], args.height or HARDWARE_SIZE[1]
     env = football_env.parallel_env(
         team_size=args.team_size, walker=args.walker, time_limit=args.time_limit,
-        render_mode="rgb_array" if writer else None, render_width=width, render_height=height,
+        render_mode="rgb_array" if writer else None,
+        render_width=args.width, render_height=args.height,
     )
     policies = {**team_policies(home_spec, env, "home", seed=args.seed),
                 **team_policies(away_spec, env, "away", seed=args.seed + 1)}
@@ -142,9 +140,6 @@ def main(argv=None) -> dict:
         try:
             frame = env.render()
             renderer = env._renderer
-            if frames == 0 and renderer.software and not size_given:
-                renderer.resize(*SOFTWARE_SIZE)
-                frame = env.render()
         except RuntimeError as error:  # no offscreen GL here: play on without video
             print(f"no video: {error}")
             writer.close()

@@ -54,7 +54,8 @@ class FootballParallelEnv(ParallelEnv):
         the player's heading frame, exactly determined as the paper says) or
         "dm_control" (dm_control's projection ``xy @ xmat[:2, :2]``).
       render_mode: None, "rgb_array" or "human".
-      render_width, render_height: frame size in pixels (default 960 x 540); the broadcast
+      render_width, render_height: frame size in pixels (default None: 960 x 540, or
+        640 x 360 on a software rasteriser such as OSMesa or llvmpipe); the broadcast
         camera frames the whole arena, both goals included.
     """
 
@@ -79,8 +80,8 @@ class FootballParallelEnv(ParallelEnv):
         spawner=uniform_spawn,
         arena_frame: str = "heading",
         render_mode: str | None = None,
-        render_width: int = 960,
-        render_height: int = 540,
+        render_width: int | None = None,
+        render_height: int | None = None,
     ):
         self._kwargs = {k: v for k, v in locals().items() if k != "self"}
         view_keys = ("flatten_observations", "render_mode", "render_width", "render_height")

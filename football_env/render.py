@@ -13,6 +13,9 @@ import numpy as np
 RENDER_MODES = ("human", "rgb_array")
 #: Substrings of ``GL_RENDERER`` that name a CPU (software) rasteriser.
 SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software")
+#: Default frame sizes (width, height): on a GPU, and on a CPU rasteriser (OSMesa, llvmpipe),
+#: where 960 x 540 takes seconds per frame.
+HARDWARE_SIZE, SOFTWARE_SIZE = (960, 540), (640, 360)
 #: Camera elevation (deg) of the broadcast view and the share of the frame kept as margin.
 ELEVATION, MARGIN = -35.0, 0.04
 
@@ -84,12 +87,17 @@ def overlay_scoreboard(frame: np.ndarray, score: tuple[int, int], seconds: float
 class MatchRenderer:
     """A broadcast-style camera that follows the ball from the touchline."""
 
-    def __init__(self, model: mujoco.MjModel, mode: str, width: int = 960, height: int = 540):
+    def __init__(self, model: mujoco.MjModel, mode: str, width: int | None = None,
+                 height: int | None = None):
+        """``width`` / ``height`` None: ``HARDWARE_SIZE``, or ``SOFTWARE_SIZE`` when the GL
+        context turns out to be a software rasteriser."""
         if mode not in RENDER_MODES:
             raise ValueError(f"render_mode must be one of {RENDER_MODES} or None, got {mode!r}")
         self.mode = mode
         self.model = model
-        self.width, self.height = width, height
+        self.auto_size = width is None and height is None
+        self.width = HARDWARE_SIZE[0] if width is None else width
+        self.height = HARDWARE_SIZE[1] if height is None else height
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.azimuth = 90.0
@@ -127,18 +135,11 @@ class MatchRenderer:
         self._aim(half_length, half_width)
         if self.mode == "rgb_array":
             if self._renderer is None:
-                visual = self.model.vis.global_
-                visual.offwidth = max(visual.offwidth, self.width)
-                visual.offheight = max(visual.offheight, self.height)
-                try:
-                    self._renderer = mujoco.Renderer(self.model, self.height, self.width)
-                except mujoco.FatalError as error:
-                    raise RuntimeError(
-                        f"offscreen rendering failed ({error}); on a headless machine set "
-                        "MUJOCO_GL=osmesa or egl before mujoco is first imported"
-                    ) from error
-                self.gl_renderer = gl_renderer()
-                self.software = is_software(self.backend, self.gl_renderer)
+                self._open()
+                if self.auto_size and self.software and (self.width, self.height) != \
+                        SOFTWARE_SIZE:
+                    self.resize(*SOFTWARE_SIZE)
+                    self._open()
             self._renderer.update_scene(data, camera=self.camera)
             if self.software:
                 flags = self._renderer.scene.flags
@@ -164,6 +165,21 @@ class MatchRenderer:
             decorate(self._viewer.user_scn)
         self._viewer.sync()
         return None
+
+    def _open(self) -> None:
+        """Creates the offscreen renderer (and GL context) and identifies the rasteriser."""
+        visual = self.model.vis.global_
+        visual.offwidth = max(visual.offwidth, self.width)
+        visual.offheight = max(visual.offheight, self.height)
+        try:
+            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+        except mujoco.FatalError as error:
+            raise RuntimeError(
+                f"offscreen rendering failed ({error}); on a headless machine set "
+                "MUJOCO_GL=osmesa or egl before mujoco is first imported"
+            ) from error
+        self.gl_renderer = gl_renderer()
+        self.software = is_software(self.backend, self.gl_renderer)
 
     def resize(self, width: int, height: int) -> None:
         """Renders later frames at ``width`` x ``height`` (the GL context is made again)."""

@@ -12,16 +12,22 @@ from baselines.analysis.recording import load_recording
 
 def _record(args: argparse.Namespace) -> None:
     import football_env
-    from baselines.analysis.policies import POLICIES
     from baselines.analysis.recorder import RecordingWrapper, play_episode
+    from football_env.__main__ import DEFAULT_TEAMS
+    from football_env.policies import team_policies
 
     kwargs = {"team_size": args.team_size, "time_limit": args.time_limit, "walker": args.walker}
     env = football_env.parallel_env(**kwargs)
+    home = args.home or DEFAULT_TEAMS[args.walker]
+    away = args.away or DEFAULT_TEAMS[args.walker]
+    policies = {**team_policies(home, env, "home", seed=args.seed),
+                **team_policies(away, env, "away", seed=args.seed + 1)}
     out = Path(args.out)
-    metadata = {"teams": {"home": "home", "away": "away"}, "policy": args.policy}
+    metadata = {"teams": {"home": args.home_label, "away": args.away_label},
+                "policies": {"home": home, "away": away}}
     wrapper = RecordingWrapper(env, out.parent, prefix=f".{out.stem}", metadata=metadata)
     try:
-        path = play_episode(wrapper, POLICIES[args.policy], seed=args.seed)
+        path = play_episode(wrapper, policies, seed=args.seed)
     finally:
         wrapper.close()
     if path is None:
@@ -31,6 +37,11 @@ def _record(args: argparse.Namespace) -> None:
 
 
 def _report(args: argparse.Namespace) -> None:
+    from baselines.common.extras import require
+
+    require("matplotlib", "for the report figures")
+    require("mplsoccer", "for the report figures")
+    require("scipy", "for the OBSO models")
     from baselines.analysis.report import write_report
 
     print(write_report(args.recordings, args.out, nx=args.grid,
@@ -39,6 +50,9 @@ def _report(args: argparse.Namespace) -> None:
 
 def _video(args: argparse.Namespace) -> None:
     from baselines.analysis.video import make_render_env, write_video
+    from baselines.common.extras import require
+
+    require("imageio", "to write mp4 videos")
 
     rec = load_recording(args.recording)
     env = make_render_env(rec, render_width=args.width, render_height=args.height)
@@ -57,38 +71,60 @@ def _info(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
+    from football_env.cli import DefaultsHelpFormatter as fmt
+    from football_env.constants import EVALUATION_TIME_LIMIT
+    from football_env.policies import POLICIES
     parser = argparse.ArgumentParser(prog="python -m baselines.analysis",
-                                     description=__doc__)
+                                     description=__doc__, formatter_class=fmt)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("report", help="statistics table and figures for recordings")
-    p.add_argument("recordings", nargs="+")
+    p = sub.add_parser("report", help="statistics table and figures for recordings",
+                       description="Behaviour statistics (paper Table 'Behaviour statistics') "
+                       "and figures for recordings, as report.md + PNG + statistics.json. "
+                       "Needs the analysis extra.", formatter_class=fmt)
+    p.add_argument("recordings", nargs="+", help="recording files (.npz)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--grid", type=int, default=48, help="pitch grid cells along the length")
+    p.add_argument("--grid", type=int, default=48,
+                   help="pitch-control / OBSO grid cells along the pitch length")
     p.add_argument("--obso-min-range", type=float, default=15.0,
                    help="minimum pass range (m) for receiver OBSO (paper: 15; appendix: 5)")
     p.set_defaults(fn=_report)
 
-    p = sub.add_parser("record", help="play and record one match with scripted players")
+    names = ", ".join(POLICIES)
+    p = sub.add_parser("record", help="play and record one match",
+                       description="Play one match and record it (paper protocol: "
+                       f"{EVALUATION_TIME_LIMIT:g} s episodes).", formatter_class=fmt)
     p.add_argument("--out", required=True, help="recording file (.npz)")
-    p.add_argument("--team-size", type=int, default=2)
-    p.add_argument("--time-limit", type=float, default=45.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--walker", choices=("humanoid", "boxhead"), default="humanoid")
-    p.add_argument("--policy", choices=("random", "chase"), default="random",
-                   help="chase: run at the ball and kick it (boxhead only)")
+    p.add_argument("--team-size", type=int, default=2, help="players per team")
+    p.add_argument("--time-limit", type=float, default=EVALUATION_TIME_LIMIT,
+                   help="episode length (s); the paper evaluates 90 s episodes")
+    p.add_argument("--seed", type=int, default=0, help="pitch, kick-off and policy seed")
+    p.add_argument("--walker", choices=("boxhead", "humanoid"), default="boxhead",
+                   help="body of every player")
+    p.add_argument("--home", default=None,
+                   help=f"home policies ({names}, or an exported policy file), comma-separated "
+                        "in player order (default: the walker's best shipped team, as "
+                        "python -m football_env)")
+    p.add_argument("--away", default=None, help="away policies, as --home")
+    p.add_argument("--home-label", default="home",
+                   help="team label the report groups episodes by")
+    p.add_argument("--away-label", default="away", help="as --home-label, for away")
     p.set_defaults(fn=_record)
 
-    p = sub.add_parser("video", help="render a recording to mp4")
-    p.add_argument("recording")
-    p.add_argument("--out", required=True)
-    p.add_argument("--stride", type=int, default=1, help="render every n-th step")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p = sub.add_parser("video", help="render a recording to mp4",
+                       description="Replay a recording into an mp4 with score and clock "
+                       "(needs the video extra).", formatter_class=fmt)
+    p.add_argument("recording", help="recording file (.npz) with qpos")
+    p.add_argument("--out", required=True, help="mp4 path")
+    p.add_argument("--stride", type=int, default=1, help="render every n-th recorded step")
+    p.add_argument("--width", type=int, default=None,
+                   help="frame width (pixels; default 960, 640 on a software renderer)")
+    p.add_argument("--height", type=int, default=None,
+                   help="frame height (pixels; default 540, 360 on a software renderer)")
     p.set_defaults(fn=_video)
 
-    p = sub.add_parser("info", help="summary of a recording file")
-    p.add_argument("recording")
+    p = sub.add_parser("info", help="summary of a recording file", formatter_class=fmt)
+    p.add_argument("recording", help="recording file (.npz)")
     p.set_defaults(fn=_info)
 
     args = parser.parse_args(argv)

@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from baselines.analysis.policies import Policy, random_policy
 from baselines.analysis.recording import PITCH_FIELDS, Recording, save_recording
 
 _STATE_KEYS = ("ball_pos", "ball_vel", "player_pos", "player_vel", "player_quat", "fallen",
@@ -155,15 +154,23 @@ class RecordingWrapper:
         self.env.close()
 
 
-def play_episode(env: RecordingWrapper, policy: Policy = random_policy,
+def play_episode(env: RecordingWrapper, policies: Mapping[str, Any] | None = None,
                  seed: int | None = None) -> Path | None:
-    """Play one episode of a wrapped env with ``policy`` for every agent; returns its file."""
+    """Play one episode of a wrapped env; returns its file. ``policies`` maps every agent to
+    a ``policy(observation) -> action`` with ``reset()`` (``football_env.policies``);
+    None plays uniform random actions (seeded by ``seed``)."""
+    from football_env.policies import RandomPolicy
+
+    if policies is None:
+        seeds = np.random.SeedSequence(seed).spawn(len(env.possible_agents))
+        policies = {a: RandomPolicy(env.action_space(a), s)
+                    for a, s in zip(env.possible_agents, seeds)}
     obs, _ = env.reset(seed=seed)
-    for i, agent in enumerate(env.possible_agents):
-        env.action_space(agent).seed(None if seed is None else seed + i)
+    for policy in policies.values():
+        policy.reset()
     n_paths = len(env.paths)
     while env.agents:
-        actions = {a: policy(a, obs[a], env.action_space(a)) for a in env.agents}
+        actions = {a: policies[a](obs[a]) for a in env.agents}
         obs, *_ = env.step(actions)
     env.finish()
     return env.paths[-1] if len(env.paths) > n_paths else None

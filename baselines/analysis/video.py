@@ -28,12 +28,23 @@ def make_render_env(rec: Recording, **kwargs: Any) -> Any:
     return env
 
 
-def replay_frames(rec: Recording, env: Any, stride: int = 1) -> Iterator[np.ndarray]:
-    """Frames of every ``stride``-th recorded step, via ``env.render_qpos(qpos, pitch)``."""
+def replay_frames(rec: Recording, env: Any, stride: int = 1, scoreboard: bool = True
+                  ) -> Iterator[np.ndarray]:
+    """Frames of every ``stride``-th recorded step, via ``env.render_qpos(qpos, pitch)``,
+    with the score and clock drawn top left (``scoreboard``; team labels of the recording)."""
+    from football_env.render import overlay_scoreboard
+
     if rec.qpos is None:
         raise ValueError("recording has no qpos; record with record_qpos=True to replay it")
+    goals = np.asarray(rec.goal)
+    score = np.stack([np.cumsum(goals > 0), np.cumsum(goals < 0)], axis=1)
+    labels = (rec.team_label(0), rec.team_label(1))
     for t in range(0, rec.n_steps, stride):
-        yield np.asarray(env.render_qpos(rec.qpos[t], rec.pitch_dict(t)))
+        frame = np.asarray(env.render_qpos(rec.qpos[t], rec.pitch_dict(t)))
+        if scoreboard:
+            frame = overlay_scoreboard(frame, tuple(int(g) for g in score[t]),
+                                       float(rec.time[t]), labels)
+        yield frame
 
 
 def write_frames(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: float

@@ -1,32 +1,58 @@
-"""Command line: ``python -m baselines.mpo --env Pendulum-v1 --steps 30000 --checkpoint-dir D``.
+"""Command line: ``python -m baselines.mpo --env Pendulum-v1 --steps 30000``.
 
-Re-running with the same ``--checkpoint-dir`` resumes from its last checkpoint. ``--smoke``
-runs a tiny fixed-seed configuration for a couple of thousand steps (CI / installation check).
+Trains MPO on a Gymnasium Box-action env and saves into ``--checkpoint-dir`` (default
+``runs/mpo/ENV-seedSEED``): ``checkpoint.pt`` (resumable: re-running with the same directory
+continues from it) and, when ``baselines.policy`` is available, the trained policy as
+``policy.json`` + ``policy.safetensors`` (runs in NumPy: ``baselines.policy.load_policy``).
+``--smoke`` runs a tiny fixed-seed configuration for a couple of thousand steps (CI /
+installation check). Needs the train extra (torch).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 from collections.abc import Sequence
+from pathlib import Path
 
-import gymnasium as gym
+from football_env.cli import DefaultsHelpFormatter
 
-from baselines.mpo.presets import control_config, smoke_config
-from baselines.mpo.train import Trainer
+
+def _parser(default_env: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m baselines.mpo", description=__doc__,
+                                formatter_class=DefaultsHelpFormatter)
+    p.add_argument("--env", default=default_env, help="Gymnasium env id (Box actions)")
+    p.add_argument("--steps", type=int, default=30_000, help="environment steps to train for")
+    p.add_argument("--seed", type=int, default=0, help="seed of networks, replay and envs")
+    p.add_argument("--lstm", action="store_true",
+                   help="LSTM policy and critic trained on sequences with burn-in")
+    p.add_argument("--checkpoint-dir", default=None,
+                   help="where checkpoint and policy go (default runs/mpo/ENV-seedSEED); "
+                        "an existing checkpoint there is resumed")
+    p.add_argument("--checkpoint-every", type=int, default=5_000,
+                   help="environment steps between checkpoints")
+    p.add_argument("--eval-every", type=int, default=2_000,
+                   help="environment steps between evaluations (0: none)")
+    p.add_argument("--smoke", action="store_true",
+                   help="tiny fixed-seed configuration, 2000 steps (installation check)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def default_checkpoint_dir(env_id: str, seed: int) -> Path:
+    """``runs/mpo/ENV-seedSEED`` (env ids may contain '/', as in 'ale/Pong-v5')."""
+    return Path("runs") / "mpo" / f"{env_id.replace('/', '_')}-seed{seed}"
 
 
 def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") -> float:
-    p = argparse.ArgumentParser(description="Train MPO on a Gymnasium Box-action env.")
-    p.add_argument("--env", default=default_env)
-    p.add_argument("--steps", type=int, default=30_000)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--lstm", action="store_true", help="LSTM policy/critic with burn-in")
-    p.add_argument("--checkpoint-dir", default=None)
-    p.add_argument("--checkpoint-every", type=int, default=5_000)
-    p.add_argument("--eval-every", type=int, default=2_000)
-    p.add_argument("--smoke", action="store_true", help="tiny config, 2000 steps")
-    p.add_argument("--no-progress", action="store_true")
-    args = p.parse_args(argv)
+    args = _parser(default_env).parse_args(argv)
+    from baselines.common.extras import require
+
+    require("torch", "to train MPO")
+    import gymnasium as gym
+
+    from baselines.mpo.presets import control_config, smoke_config
+    from baselines.mpo.train import CHECKPOINT_NAME, Trainer
 
     recurrent = dict(use_lstm=True, sequence_length=10, sequence_period=5, burn_in=5,
                      lstm_size=128, batch_size=16) if args.lstm else {}
@@ -34,7 +60,8 @@ def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") ->
     steps = 2_000 if args.smoke else args.steps
     cfg = make(seed=args.seed, checkpoint_every=args.checkpoint_every,
                eval_every=0 if args.smoke else args.eval_every, **recurrent)
-    trainer = Trainer(lambda: gym.make(args.env), cfg, checkpoint_dir=args.checkpoint_dir)
+    out = Path(args.checkpoint_dir or default_checkpoint_dir(args.env, args.seed))
+    trainer = Trainer(lambda: gym.make(args.env), cfg, checkpoint_dir=out)
     before = trainer.evaluate(3) if args.smoke else None
     history = trainer.train(steps, progress=not args.no_progress)
     final = trainer.evaluate(cfg.eval_episodes)
@@ -44,4 +71,11 @@ def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") ->
         print(f"smoke: initial return {before:.1f}")
     print(f"final return {final:.1f} after {trainer.counters.env_steps} env steps, "
           f"{trainer.counters.learner_steps} learner steps")
+    trainer.save_checkpoint(out / CHECKPOINT_NAME)
+    print(f"checkpoint {out / CHECKPOINT_NAME}")
+    if importlib.util.find_spec("baselines.policy") is not None:
+        from baselines.policy import export_policy
+
+        policy = export_policy(out / "policy", trainer, metadata={"env": args.env})
+        print(f"policy     {policy}")
     return final

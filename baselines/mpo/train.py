@@ -23,8 +23,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
+from baselines.common.progress import progress as progress_bar
 from baselines.mpo.actor import Actor
 from baselines.mpo.config import ENV_REWARD, MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
@@ -160,8 +160,8 @@ class Trainer:
         obs = [self._reset_env(i) for i in range(n)]
         state = self.actor.initial_state(n)
         ep_return = np.zeros(n)
-        bar = tqdm(total=total_env_steps, initial=c.env_steps, disable=not progress,
-                   desc="mpo", unit="step", dynamic_ncols=True)
+        bar = progress_bar(total=total_env_steps, initial=c.env_steps, disable=not progress,
+                           desc="mpo", unit="step", dynamic_ncols=True)
         while c.env_steps < total_env_steps:
             out = self.actor.act(_stack(obs), state)
             done = np.zeros(n, bool)

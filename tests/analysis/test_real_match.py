@@ -23,7 +23,8 @@ from baselines.analysis.video import replay_frames, write_frames  # noqa: E402
 @pytest.fixture(scope="module")
 def match_file(tmp_path_factory) -> str:
     out = tmp_path_factory.mktemp("rec") / "match.npz"
-    main(["record", "--out", str(out), "--time-limit", "3", "--seed", "7"])
+    main(["record", "--out", str(out), "--time-limit", "3", "--seed", "7", "--walker",
+          "humanoid"])
     return str(out)
 
 
@@ -54,7 +55,7 @@ def test_territory_agrees_with_the_env_reward_channel(match_file) -> None:
 def chase_file(tmp_path_factory) -> str:
     out = tmp_path_factory.mktemp("chase") / "chase.npz"
     main(["record", "--out", str(out), "--time-limit", "10", "--seed", "3", "--walker",
-          "boxhead", "--policy", "chase"])
+          "boxhead", "--home", "chaser", "--away", "chaser"])
     return str(out)
 
 
@@ -93,7 +94,7 @@ def test_replay_renders_the_recorded_frames(tmp_path) -> None:
             live.append(env.render())
             play_episode_steps += 1
         rec = load_recording(wrapper.paths[-1])
-        replay = list(replay_frames(rec, env))
+        replay = list(replay_frames(rec, env, scoreboard=False))
     finally:
         wrapper.close()
     assert play_episode_steps == 1 and len(replay) == len(live) == rec.n_steps
@@ -119,7 +120,7 @@ def test_play_episode_writes_one_file(tmp_path) -> None:
 def test_video_command_rebuilds_the_recorded_walker(tmp_path) -> None:
     rec_path, video = tmp_path / "box.npz", tmp_path / "box.mp4"
     main(["record", "--out", str(rec_path), "--time-limit", "0.03", "--walker", "boxhead",
-          "--policy", "chase"])
+          "--home", "chaser", "--away", "chaser"])
     assert load_recording(rec_path).metadata["env"]["walker"] == "boxhead"
     main(["video", str(rec_path), "--out", str(video), "--width", "32", "--height", "24"])
     import imageio.v2 as imageio

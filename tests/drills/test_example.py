@@ -21,3 +21,29 @@ def test_train_drill_sb3_smoke(tmp_path):
     assert "trained ppo on HumanoidFollow-v0: 2048 steps" in out.stdout
     assert "eval trained  over 1 episode(s): return" in out.stdout
     assert "eval random   over 1 episode(s): return" in out.stdout and "fitness" in out.stdout
+
+
+def test_equal_smoke_returns_on_dribble_come_from_an_untouched_ball():
+    """Why ``--smoke --env HumanoidDribble-v0`` printed 62.617 for trained and random: the
+    reward (ball close to target) depends on the ball alone, which no policy reaches in 3 s;
+    the evaluation now reports touches and channel sums, which do tell the policies apart."""
+    import importlib.util
+
+    import numpy as np
+
+    spec = importlib.util.spec_from_file_location("train_drill_sb3",
+                                                  REPO / "examples" / "train_drill_sb3.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    env_fn = example.make_env("HumanoidDribble-v0", {}, False, time_limit=3.0)
+    space = env_fn().action_space
+
+    class Still:
+        def predict(self, obs, deterministic=True):
+            return np.zeros(space.shape, np.float32), None
+
+    still = example.evaluate(Still(), env_fn, 1, seed=10_000)
+    random = example.evaluate(example.RandomAgent(space, 0), env_fn, 1, seed=10_000)
+    assert still["return"] == random["return"] and still["touched"] == random["touched"] == 0
+    assert still["channels"]["velocity_player_to_ball"] != \
+        random["channels"]["velocity_player_to_ball"]
