@@ -267,6 +267,7 @@ def receiver_obso(rec: Recording, models: Mapping[str, TeamModel],
                   values: list[PassObso] | None = None) -> np.ndarray:
     """Receiver OBSO: OBSO of the receiver at the point the pass is received, measured at the
     time of the pass, averaged over the team's passes of range 15m or more (1/m^2).
+
     ``values`` reuses an already computed :func:`pass_obso` list."""
     values = pass_obso(rec, models_for(rec, models)) if values is None else values
     return _mean_by_team(rec, values, "receiver_obso")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,7 @@ class Moment:
     team: int
     receiver: int
     reception: np.ndarray | None
+    description: str
 
 
 def select_moment(recs: Sequence[Recording]) -> Moment:
@@ -42,8 +44,10 @@ def select_moment(recs: Sequence[Recording]) -> Moment:
         for tr in events.passes(rec):
             if best is None or tr.range > best[0]:
                 pos = rec.player_pos[tr.second.start, tr.second.player, :2]
+                what = (f"at the longest pass ({tr.range:.1f} m, {rec.agents[tr.first.player]} "
+                        f"to {rec.agents[tr.second.player]}, t = {rec.time[tr.first.end]:.1f} s)")
                 best = (tr.range, Moment(rec, tr.first.end, tr.first.team, tr.second.player,
-                                         pos))
+                                         pos, what))
     if best is not None:
         return best[1]
     rec = recs[0]
@@ -52,7 +56,11 @@ def select_moment(recs: Sequence[Recording]) -> Moment:
     team = int(rec.team[last]) if last >= 0 else 0
     players = rec.players(team)
     dist = np.linalg.norm(rec.player_pos[step, players, :2] - rec.ball_pos[step, :2], axis=-1)
-    return Moment(rec, step, team, int(players[np.argmax(dist)]), None)
+    receiver = int(players[np.argmax(dist)])
+    what = (f"at mid-match of the first recording (t = {rec.time[step]:.1f} s; there were no "
+            f"passes), for {rec.agents[receiver]}, the {rec.team_label(team)} player farthest "
+            "from the ball")
+    return Moment(rec, step, team, receiver, None, what)
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -91,9 +99,16 @@ def models_table(models: Mapping[str, TeamModel]) -> str:
     return "\n".join(lines)
 
 
+def plain(text: str) -> str:
+    """Docstring markup to plain Markdown text: ``code`` and :role:`name` become name."""
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", text)
+    return re.sub(r"``([^`]+)``", r"\1", text)
+
+
 def _definitions() -> str:
-    return "\n".join(f"- **{s.title}** ({s.unit}): {s.description.split(':', 1)[1].strip()}"
-                     for s in STATISTICS)
+    return "\n".join(
+        f"- **{s.title}** ({s.unit}): {plain(s.description.split(':', 1)[1].strip())}"
+        for s in STATISTICS)
 
 
 def write_report(recordings: Sequence[str | os.PathLike[str] | Recording],
@@ -112,16 +127,26 @@ def write_report(recordings: Sequence[str | os.PathLike[str] | Recording],
     moment = select_moment(recs)
     field = obso_field(moment.rec, moment.step, moment.team, models_for(moment.rec, models),
                        nx=nx)
-    figures = {
-        "Trajectories (first recording)": plots.plot_trajectories(recs[0],
-                                                                  out / "trajectories.png"),
-        "OBSO components at the longest pass": plots.plot_obso(
+    for stale in ("obso_ecdf.png",):  # figures that may be left out: none from earlier runs
+        (out / stale).unlink(missing_ok=True)
+    shown, undefined = plots.plotted_statistics(summaries)
+    figures: dict[str, tuple[Path | None, str]] = {
+        "Trajectories (first recording)": (
+            plots.plot_trajectories(recs[0], out / "trajectories.png"), ""),
+        "OBSO components": (plots.plot_obso(
             moment.rec, moment.step, field, moment.receiver, out / "obso_fields.png",
-            moment.reception),
-        "Per-episode distributions": plots.plot_distributions(summaries,
-                                                              out / "distributions.png"),
-        "Receiver OBSO ECDFs": plots.plot_obso_ecdf(summaries, out / "obso_ecdf.png"),
+            moment.reception), f"Drawn {moment.description}."),
+        "Per-episode values": (
+            plots.plot_distributions(summaries, out / "distributions.png"),
+            "Undefined in every episode, so not drawn: " + ", ".join(s.title for s in undefined)
+            + "." if undefined else ""),
     }
+    if plots.has_passes(summaries):
+        figures["Receiver OBSO ECDFs"] = (plots.plot_obso_ecdf(summaries, out / "obso_ecdf.png"),
+                                          "")
+    else:
+        figures["Receiver OBSO ECDFs"] = (None, f"Not drawn: no team made a pass of "
+                                          f"{obso_min_range:g} m or more in these recordings.")
     n_steps = sum(r.n_steps - 1 for r in recs)
     md = [
         "# Match report", "",
@@ -133,7 +158,8 @@ def write_report(recordings: Sequence[str | os.PathLike[str] | Recording],
         "## Behaviour statistics", "", statistics_table(summaries), "",
         "## Fitted OBSO models", "", models_table(models), "",
         "## Figures", "",
-        *[f"### {title}\n\n![{title}]({path.name})\n" for title, path in figures.items()],
+        *[f"### {title}\n\n" + (f"![{title}]({path.name})\n\n" if path else "")
+          + (f"{note}\n\n" if note else "") for title, (path, note) in figures.items()],
         "## Definitions", "", _definitions(), "",
     ]
     _write_text(out / "report.md", "\n".join(md))

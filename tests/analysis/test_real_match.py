@@ -75,9 +75,11 @@ def test_whole_report_runs_on_a_real_match(match_file, chase_file, tmp_path) -> 
     text = md.read_text()
     for stat in STATISTICS:
         assert stat.title in text
-    for name in ("trajectories.png", "obso_fields.png", "distributions.png", "obso_ecdf.png",
-                 "statistics.json"):
+    for name in ("trajectories.png", "obso_fields.png", "distributions.png", "statistics.json"):
         assert (tmp_path / "report" / name).stat().st_size > 0
+    # the ECDFs need passes of 15 m or more: drawn when there are some, else said so
+    drawn = (tmp_path / "report" / "obso_ecdf.png").exists()
+    assert drawn != ("Not drawn: no team made a pass of 15 m" in text)
     assert "| Basic | Upright | proportion |" in text
 
 

@@ -47,3 +47,21 @@ def test_report_on_scripted_matches(tmp_path) -> None:
     assert a["speed"]["se"] > 0  # different speeds per episode
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "| agent_a | " in md and "Receiver OBSO" in md
+
+
+def test_report_on_one_match_without_passes_says_what_it_leaves_out(tmp_path) -> None:
+    """One match, no passes: no empty ECDF panels, the OBSO moment says there was no pass,
+    undefined statistics are named, and no docstring markup reaches the Markdown."""
+    stage = Stage(120, teams={"home": "a", "away": "b"})
+    stage.ball_pos[:, :2] = np.linspace([-5.0, 0.0], [5.0, 2.0], 120)
+    stage.kick(0, 10, (0.0, 1.0), 60)
+    path = save_recording(stage.build(), tmp_path / "one.npz")
+    (tmp_path / "rep").mkdir()
+    (tmp_path / "rep" / "obso_ecdf.png").write_bytes(b"stale")  # from an earlier report
+    main(["report", str(path), "--out", str(tmp_path / "rep"), "--grid", "16"])
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert not (tmp_path / "rep" / "obso_ecdf.png").exists()
+    assert "Not drawn: no team made a pass of 15 m or more" in md
+    assert "there were no passes" in md and "at the longest pass" not in md
+    assert "Undefined in every episode, so not drawn:" in md and "Pass range" in md
+    assert "``" not in md and ":func:" not in md
