@@ -79,25 +79,11 @@ def _progress(total: int):
 
 
 def _goal(info: dict[str, Any], agents: list[str]) -> tuple[int, str | None] | None:
-    """(scoring team 0/1, scorer name) of a goal step, or None (either info layout)."""
-    if "goal_team" in info:
-        if info["goal_team"] < 0:
-            return None
-        scorer = info.get("goal_scorer", -1)
-        return int(info["goal_team"]), agents[scorer] if scorer >= 0 else None
-    goal = info.get("goal")
-    if not goal:
+    """(scoring team 0 / 1, scorer's name or None) of a goal step, else None."""
+    if info["goal_team"] < 0:
         return None
-    return (0 if goal["team"] == "home" else 1), goal.get("scorer")
-
-
-def _team_of(possession: Any) -> int:
-    """Team code 0 / 1 of an info's possession (-1 none), for either info layout."""
-    if possession is None:
-        return -1
-    if isinstance(possession, str):
-        return 0 if possession == "home" else 1
-    return int(possession)
+    scorer = int(info["goal_scorer"])
+    return int(info["goal_team"]), agents[scorer] if scorer >= 0 else None
 
 
 def main(argv=None) -> dict:
@@ -169,7 +155,7 @@ def main(argv=None) -> dict:
             for agent in agents:
                 touches[agent] += bool(infos[agent]["touched_ball"])
                 fallen[agent] += bool(infos[agent]["fallen"])
-            team = _team_of(info["possession"])
+            team = int(info["possession"])  # -1 none, 0 home, 1 away
             if team >= 0:
                 possession[team] += 1
             goal = _goal(info, agents)
