@@ -37,6 +37,12 @@ CLEAR_RADIUS = 2.5
 #: PD gains of the steering (per rad of heading error, per rad/s of yaw rate).
 STEER_GAIN, STEER_DAMPING = 1.5, 0.5
 
+#: Ball distance (m) within which a bot that does not move counts as blocked (the wheel and
+#: the ball, 0.35 m each, touch at 0.7 m).
+BLOCKED_DISTANCE = 0.9
+#: How far (m) beyond the field lines the bots' aim points may lie (the hoardings stand
+#: 1.2 m beyond them; the BoxHead's wheel is 0.35 m wide).
+FIELD_MARGIN = 0.7
 #: Distance (m) to a target below which the bots slow down (they roll at up to ~5 m/s).
 APPROACH = 3.0
 
@@ -80,15 +86,37 @@ class View:
     own: np.ndarray  # own goal centre
     yaw_rate: float  # rad/s, counter-clockwise
     speed: float  # m/s, forward
+    field: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+    """(centre, unit towards the opponent goal, unit to its left, half extents) of the
+    field, from the field-corner observations; None without them."""
+
+    def inside(self, point: np.ndarray, margin: float = FIELD_MARGIN) -> np.ndarray:
+        """``point`` moved into the field grown by ``margin`` (players may cross the lines
+        up to the hoardings; the ball may not)."""
+        if self.field is None:
+            return point
+        centre, ex, ey, half = self.field
+        local = np.array([(point - centre) @ ex, (point - centre) @ ey])
+        local = np.clip(local, -(half + margin), half + margin)
+        return centre + local[0] * ex + local[1] * ey
 
     @classmethod
     def of(cls, observation: Observation) -> View:
         gyro = np.asarray(observation.get("sensors_gyro", np.zeros(3)), float).ravel()
         up = np.asarray(observation.get("world_zaxis", (0.0, 0.0, 1.0)), float).ravel()
         velocity = np.asarray(observation.get("sensors_velocimeter", np.zeros(3)), float)
-        return cls(_xy(observation, "ball_ego_position"), _xy(observation, "opponent_goal_mid"),
-                   _xy(observation, "team_goal_mid"), float(gyro @ up),
-                   float(velocity.ravel()[0]))
+        goal, own = _xy(observation, "opponent_goal_mid"), _xy(observation, "team_goal_mid")
+        field = None
+        if "field_front_left" in observation and "field_back_right" in observation:
+            far_left = _xy(observation, "field_front_left")
+            near_right = _xy(observation, "field_back_right")
+            ex = _unit(goal - own)
+            ey = np.array([-ex[1], ex[0]])
+            diagonal = far_left - near_right
+            field = (0.5 * (far_left + near_right), ex, ey,
+                     0.5 * np.abs([diagonal @ ex, diagonal @ ey]))
+        return cls(_xy(observation, "ball_ego_position"), goal, own, float(gyro @ up),
+                   float(velocity.ravel()[0]), field)
 
 
 def shoot_at(view: View, goal: np.ndarray) -> np.ndarray:
@@ -106,14 +134,21 @@ def shoot_at(view: View, goal: np.ndarray) -> np.ndarray:
     alignment = float(_unit(ball) @ u)  # 1 when the ball lies straight between me and goal
     if along > -0.3:  # beside or in front of the ball: go round it, on my side
         side = 1.0 if across >= 0 else -1.0
-        return drive_to(ball - BEHIND * u + side * AROUND * n, view.yaw_rate)
+        return drive_to(view.inside(ball - BEHIND * u + side * AROUND * n), view.yaw_rate)
+    if distance < BLOCKED_DISTANCE and view.speed < 0.3:
+        # pressed against the ball but not moving (an opponent pushes back): slip round it
+        side = 1.0 if across >= 0 else -1.0
+        return drive_to(ball + side * AROUND * n + 0.3 * u, view.yaw_rate)
     if alignment > 0.95 and abs(across) < 0.25 + 0.2 * distance:
         # in line: drive through the ball towards the goal at full speed
         action = drive_to(ball + 0.5 * u, view.yaw_rate)
         action[0] = -1.0 if abs(np.arctan2(ball[1], ball[0])) < 0.3 else 0.0
         return action
     back = BEHIND * float(np.clip((1.0 - alignment) * 10.0, 0.3, 1.0))
-    return drive_to(ball - back * u, view.yaw_rate)
+    target = view.inside(ball - back * u)
+    if float(np.hypot(*target)) < 0.5:  # as far behind as the field allows: push it
+        return drive_to(ball, view.yaw_rate)
+    return drive_to(target, view.yaw_rate)
 
 
 def chaser(view: View) -> np.ndarray:
@@ -136,7 +171,7 @@ def defender(view: View) -> np.ndarray:
     if float(np.hypot(*view.ball)) < CLEAR_RADIUS and me_from_goal < reach + 0.5:
         # goal-side of a nearby ball: clear it towards the opponent goal
         return shoot_at(view, view.goal)
-    post = view.own + _unit(to_ball) * float(np.clip(0.35 * reach, 1.5, 6.0))
+    post = view.inside(view.own + _unit(to_ball) * float(np.clip(0.35 * reach, 1.5, 6.0)))
     return drive_to(post, view.yaw_rate, face=view.ball, stop_radius=0.4)
 
 

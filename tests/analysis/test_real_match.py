@@ -18,6 +18,7 @@ from baselines.analysis.recording import load_recording  # noqa: E402
 from baselines.analysis.registry import STATISTICS  # noqa: E402
 from baselines.analysis.report import write_report  # noqa: E402
 from baselines.analysis.video import replay_frames, write_frames  # noqa: E402
+from football_env.rewards import CHANNELS  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +35,8 @@ def test_recorded_match_is_consistent_with_the_env(match_file) -> None:
     assert rec.n_steps == int(round(3 / 0.03)) + 1
     assert rec.control_timestep == pytest.approx(0.03)
     np.testing.assert_allclose(np.diff(rec.time), 0.03)
-    assert "territory" in rec.reward_names and rec.rewards.shape == (rec.n_steps, 4, 7)
+    assert "territory" in rec.reward_names
+    assert rec.rewards.shape == (rec.n_steps, 4, len(CHANNELS))
     assert rec.qpos is not None and np.isfinite(rec.qpos).all()
     np.testing.assert_allclose(np.linalg.norm(rec.player_quat, axis=-1), 1.0, atol=1e-5)
     assert np.all(rec.pitch == rec.pitch[0]) and rec.pitch[0, 0] > rec.pitch[0, 1] > 0
