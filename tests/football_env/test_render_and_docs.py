@@ -99,3 +99,23 @@ def test_human_mode_opens_and_closes_the_viewer_under_a_virtual_display():
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "viewer True" in out.stdout
+
+
+def test_software_rasterisers_are_detected_and_get_the_small_default_frame():
+    from football_env.render import SOFTWARE_SIZE, is_software
+
+    assert is_software("egl", "llvmpipe (LLVM 15.0.6, 256 bits)")  # Mesa on the CPU via EGL
+    assert is_software("glfw", "softpipe") and is_software("osmesa", "")
+    assert not is_software("egl", "NVIDIA H100 80GB HBM3/PCIe/SSE2")
+    env = football_env.parallel_env(walker="boxhead", team_size=1, render_mode="rgb_array")
+    try:
+        env.reset(seed=0)
+        frame = env.render()
+        renderer = env._renderer
+        if renderer.software:  # e.g. OSMesa in CI: no shadows, 640 x 360 by default
+            assert frame.shape == (SOFTWARE_SIZE[1], SOFTWARE_SIZE[0], 3)
+            assert "software" in renderer.describe()
+        else:
+            assert frame.shape == (540, 960, 3)
+    finally:
+        env.close()
