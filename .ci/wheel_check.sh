@@ -9,7 +9,10 @@ python="${1:-python}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-"$python" -m pip wheel "$repo" --no-deps --no-build-isolation -q -w "$work/dist"
+# build from a copy so that setuptools' build/ and *.egg-info stay out of the checkout
+mkdir "$work/src"
+tar -C "$repo" --exclude=./.git --exclude=./build --exclude=./runs -cf - . | tar -C "$work/src" -xf -
+"$python" -m pip wheel "$work/src" --no-deps --no-build-isolation -q -w "$work/dist"
 "$python" -m venv --system-site-packages "$work/venv"
 "$work/venv/bin/python" -m pip install -q --no-deps --no-index --force-reinstall \
   "$work"/dist/humanoid_football-*.whl

@@ -1,10 +1,12 @@
 """Scripted BoxHead bots: NumPy policies ``bot(observation) -> action`` for one player.
 
-They are the graded, held-out evaluators of the paper's protocol below the learned agents
-(Section 3.4 "Evaluation": evaluators never optimised against) and the players of the main
-command's default match. Each reads only the player's own egocentric observation
-(``docs/observations.md``): ``ball_ego_position``, ``opponent_goal_mid`` and
-``team_goal_mid``, which share the BoxHead's root frame (x forward, y left).
+They stand in for the paper's held-out evaluation agents of graded skill (Section
+"Experiments", subsection "Multi-Agent Evaluation", and appendix "Evaluators": opponents
+that training never optimises against, the weakest acting at random) and play the main
+command's default match, on dm_control's BoxHead ball (0.35 m, 45 g). Each reads only the
+player's own egocentric observation (``docs/observations.md``): ``ball_ego_position``,
+``opponent_goal_mid``, ``team_goal_mid`` and the field corners, which share the BoxHead's
+root frame (x forward, y left), and its gyro and velocimeter.
 
 Actions are dm_control's BoxHead ``(roll, steer, kick)`` in [-1, 1]: a negative roll drives
 forward (gear -30), a positive steer turns clockwise (steer axis -z), a positive kick

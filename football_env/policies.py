@@ -3,7 +3,8 @@
 ``resolve_policy(spec, env, agent)`` returns a callable ``policy(observation) -> action`` with
 ``reset()`` for one agent of a football env. ``spec`` is
 
-* ``"random"``: uniform random actions (the paper's weakest evaluator, Section 3.4);
+* ``"random"``: uniform random actions (the paper's weakest evaluator, appendix
+  "Evaluators");
 * a scripted bot name (``football_env.bots``: ``chaser``, ``chaser_shooter``, ``defender``;
   BoxHead walker only);
 * a path to an exported policy (``NAME.json`` + ``NAME.safetensors``), loaded in NumPy with
