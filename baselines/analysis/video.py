@@ -70,11 +70,14 @@ def write_video(rec: Recording, path: str | os.PathLike[str], env: Any = None,
     """Write the replay of ``rec`` to ``path`` (mp4). Real time by default:
     ``fps = 1 / (control_timestep * stride)``. Creates (and closes) a render env if none is
     given."""
+    from baselines.common.progress import progress
+
     own_env = env is None
     env = make_render_env(rec) if own_env else env
+    frames = progress(replay_frames(rec, env, stride), total=len(range(0, rec.n_steps, stride)),
+                      desc="rendering", unit="frame")
     try:
-        return write_frames(replay_frames(rec, env, stride), path,
-                            fps or 1.0 / (rec.control_timestep * stride))
+        return write_frames(frames, path, fps or 1.0 / (rec.control_timestep * stride))
     finally:
         if own_env:
             env.close()
