@@ -76,3 +76,16 @@ def test_chaser_shooter_scores_against_an_idle_opponent():
         obs, _, _, _, infos = env.step({"home_0": shooter(obs["home_0"]),
                                         "away_0": np.array([0.0, 0.0, -1.0])})
     assert tuple(infos["home_0"]["score"]) == (1, 0)
+
+
+def test_policy_files_need_the_exported_policy_loader(tmp_path, monkeypatch):
+    """Exported policies load through baselines.policy (imported only then); without it the
+    error says what is missing instead of a bare ModuleNotFoundError."""
+    import sys
+
+    (tmp_path / "team.json").write_text("{}")
+    (tmp_path / "team.safetensors").write_bytes(b"")
+    monkeypatch.setitem(sys.modules, "baselines.policy", None)  # as if not installed
+    env = football_env.parallel_env(team_size=1, walker="boxhead")
+    with pytest.raises(ModuleNotFoundError, match="needs baselines.policy"):
+        resolve_policy(str(tmp_path / "team"), env, "home_0")
