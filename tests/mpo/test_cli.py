@@ -16,3 +16,28 @@ def test_cli_smoke_writes_checkpoint_and_resumes(tmp_path: Path) -> None:
     assert np.isfinite(main(args))
     assert (tmp_path / "checkpoint.pt").exists()
     assert np.isfinite(main(args))  # Resumes at 2000 steps: nothing left to do, still evaluates.
+
+
+def test_cli_saves_a_checkpoint_by_default_and_says_where(tmp_path, monkeypatch, capsys):
+    """Without --checkpoint-dir the run still saves (runs/mpo/ENV-seedSEED); training itself
+    is stubbed out (the slow test above trains), and so is the policy export (baselines.policy
+    is tested on its own)."""
+    import sys
+
+    from baselines.mpo import train
+
+    monkeypatch.setitem(sys.modules, "baselines.policy", None)  # checkpoint only
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(train.Trainer, "train", lambda self, steps, progress=True: self.history)
+    monkeypatch.setattr(train.Trainer, "evaluate", lambda self, episodes: 0.0)
+    main(["--smoke", "--no-progress", "--seed", "3"])
+    assert (tmp_path / "runs" / "mpo" / "Pendulum-v1-seed3" / "checkpoint.pt").stat().st_size > 0
+    assert "checkpoint runs/mpo/Pendulum-v1-seed3/checkpoint.pt" in capsys.readouterr().out
+
+
+def test_cli_help_names_the_command_and_every_default(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    assert text.startswith("usage: python -m baselines.mpo")
+    assert "(default: 30000)" in text and "(default: Pendulum-v1)" in text
