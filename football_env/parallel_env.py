@@ -97,7 +97,9 @@ class FootballParallelEnv(ParallelEnv):
         columns with the other player's hands and feet in its own root frame, as
         dm_control's ``{prefix}_end_effectors_pos`` (default off; docs/observations.md).
       render_mode: None, "rgb_array" or "human".
-      render_width, render_height: frame size in pixels.
+      render_width, render_height: frame size in pixels (default None: 960 x 540, or
+        640 x 360 on a software rasteriser such as OSMesa or llvmpipe); the broadcast
+        camera frames the whole arena, both goals included.
 
     Every keyword is validated here, the error naming it and its accepted range.
     ``reset(seed, options)`` accepts a placement (``options``, see ``reset``).
@@ -125,8 +127,8 @@ class FootballParallelEnv(ParallelEnv):
         arena_frame: str = "heading",
         others_end_effectors: bool = False,
         render_mode: str | None = None,
-        render_width: int = 640,
-        render_height: int = 480,
+        render_width: int | None = None,
+        render_height: int | None = None,
     ):
         self._kwargs = {k: v for k, v in locals().items() if k != "self"}
         validation.check_bool("flatten_observations", flatten_observations)
@@ -301,7 +303,7 @@ class FootballParallelEnv(ParallelEnv):
         if self._renderer is None:
             return None
         scene = self.game.scene
-        return self._renderer.render(scene.data, scene.ball_pos(), scene.pitch.half_length)
+        return self._renderer.render(scene.data, scene.pitch.half_length, scene.pitch.half_width)
 
     def render_qpos(self, qpos: np.ndarray, pitch: dict[str, float]) -> np.ndarray:
         """Renders a recorded configuration (qpos, and ``pitch()`` of its episode)."""

@@ -122,11 +122,14 @@ def check_callable(name: str, value: Any, signature: str) -> Callable:
 
 
 def check_render(render_mode: Any, modes: Sequence[str], width: Any, height: Any) -> None:
-    """``render_mode`` None or one of ``modes``; frame sides integers in [1, MAX_RENDER_SIZE]."""
+    """``render_mode`` None or one of ``modes``; frame sides integers in [1, MAX_RENDER_SIZE],
+    or None (the renderer's default size)."""
     if render_mode is not None:
         check_choice("render_mode", render_mode, [*modes, None])
-    check_int("render_width", width, 1, MAX_RENDER_SIZE)
-    check_int("render_height", height, 1, MAX_RENDER_SIZE)
+    if width is not None:
+        check_int("render_width", width, 1, MAX_RENDER_SIZE)
+    if height is not None:
+        check_int("render_height", height, 1, MAX_RENDER_SIZE)
 
 
 def _dtype_problem(action: Any) -> str | None:

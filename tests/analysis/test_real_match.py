@@ -18,12 +18,14 @@ from baselines.analysis.recording import load_recording  # noqa: E402
 from baselines.analysis.registry import STATISTICS  # noqa: E402
 from baselines.analysis.report import write_report  # noqa: E402
 from baselines.analysis.video import replay_frames, write_frames  # noqa: E402
+from football_env.rewards import CHANNELS  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def match_file(tmp_path_factory) -> str:
     out = tmp_path_factory.mktemp("rec") / "match.npz"
-    main(["record", "--out", str(out), "--time-limit", "3", "--seed", "7"])
+    main(["record", "--out", str(out), "--time-limit", "3", "--seed", "7", "--walker",
+          "humanoid"])
     return str(out)
 
 
@@ -33,7 +35,6 @@ def test_recorded_match_is_consistent_with_the_env(match_file) -> None:
     assert rec.n_steps == int(round(3 / 0.03)) + 1
     assert rec.control_timestep == pytest.approx(0.03)
     np.testing.assert_allclose(np.diff(rec.time), 0.03)
-    from football_env.rewards import CHANNELS
 
     assert set(rec.reward_names) == set(CHANNELS)  # match_result included
     assert rec.rewards.shape == (rec.n_steps, 4, len(CHANNELS))
@@ -57,7 +58,7 @@ def test_territory_agrees_with_the_env_reward_channel(match_file) -> None:
 def chase_file(tmp_path_factory) -> str:
     out = tmp_path_factory.mktemp("chase") / "chase.npz"
     main(["record", "--out", str(out), "--time-limit", "10", "--seed", "3", "--walker",
-          "boxhead", "--policy", "chase"])
+          "boxhead", "--home", "chaser", "--away", "chaser"])
     return str(out)
 
 
@@ -77,9 +78,11 @@ def test_whole_report_runs_on_a_real_match(match_file, chase_file, tmp_path) -> 
     text = md.read_text()
     for stat in STATISTICS:
         assert stat.title in text
-    for name in ("trajectories.png", "obso_fields.png", "distributions.png", "obso_ecdf.png",
-                 "statistics.json"):
+    for name in ("trajectories.png", "obso_fields.png", "distributions.png", "statistics.json"):
         assert (tmp_path / "report" / name).stat().st_size > 0
+    # the ECDFs need passes of 15 m or more: drawn when there are some, else said so
+    drawn = (tmp_path / "report" / "obso_ecdf.png").exists()
+    assert drawn != ("Not drawn: no team made a pass of 15 m" in text)
     assert "| Basic | Upright | proportion |" in text
 
 
@@ -96,7 +99,7 @@ def test_replay_renders_the_recorded_frames(tmp_path) -> None:
             live.append(env.render())
             play_episode_steps += 1
         rec = load_recording(wrapper.paths[-1])
-        replay = list(replay_frames(rec, env))
+        replay = list(replay_frames(rec, env, scoreboard=False))
     finally:
         wrapper.close()
     assert play_episode_steps == 1 and len(replay) == len(live) == rec.n_steps
@@ -122,7 +125,7 @@ def test_play_episode_writes_one_file(tmp_path) -> None:
 def test_video_command_rebuilds_the_recorded_walker(tmp_path) -> None:
     rec_path, video = tmp_path / "box.npz", tmp_path / "box.mp4"
     main(["record", "--out", str(rec_path), "--time-limit", "0.03", "--walker", "boxhead",
-          "--policy", "chase"])
+          "--home", "chaser", "--away", "chaser"])
     assert load_recording(rec_path).metadata["env"]["walker"] == "boxhead"
     main(["video", str(rec_path), "--out", str(video), "--width", "32", "--height", "24"])
     import imageio.v2 as imageio
