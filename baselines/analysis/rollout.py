@@ -32,6 +32,7 @@ from baselines.analysis.agent import (
 from baselines.analysis.outputs import bar
 from baselines.analysis.recorder import RecordingBuilder, env_config
 from baselines.analysis.recording import Recording
+from football_env.policies import team_policies
 
 
 @dataclass
@@ -162,15 +163,4 @@ def opponent_policies(spec: str, env: Any, seed: int = 0) -> dict[str, Callable]
     name, an exported policy file; comma-separated per player)."""
     if spec == "self":
         return None
-    try:
-        from football_env.policies import team_policies
-    except ModuleNotFoundError:  # before the policy registry (contract 5) landed
-        from baselines.analysis.policies import POLICIES
-
-        if spec not in POLICIES:
-            raise ValueError(f"opponent must be 'self' or one of {sorted(POLICIES)}, "
-                             f"got {spec!r}") from None
-        fn = POLICIES[spec]
-        return {a: (lambda o, a=a: fn(a, o, env.action_space(a)))
-                for a in env.possible_agents[len(env.possible_agents) // 2:]}
     return team_policies(spec, env, "away", seed)
