@@ -1,0 +1,284 @@
+"""One population member ``w_j = (theta_j, theta^Q_j, theta^h_j)`` (paper Sec. 3.1).
+
+A :class:`LeagueAgent` owns its own MPO learner (policy, multi-channel critic, targets,
+duals, optimisers), its own sequence replay, its hyper-parameters ``theta^h`` and its
+counters. It acts for every player of its team in one batched actor call, one recurrent
+state row and one replay adder per player (the agent is cloned into its team; each player
+acts on its own observation). Checkpoints hold tensors and plain Python values only, written
+atomically and read back with ``torch.load(weights_only=True)``; no pickle.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from baselines.common.files import atomic_path
+from baselines.mpo.actor import Actor
+from baselines.mpo.config import MPOConfig, RewardChannel
+from baselines.mpo.learner import Learner
+from baselines.mpo.networks import PolicyNetwork, map_obs
+from baselines.mpo.priors import PriorPolicy, normalised_prior_weights
+from baselines.mpo.replay import SequenceAdder, SequenceReplay
+from baselines.mpo.train import extract_rewards, updates_due
+
+SNAPSHOT_FORMAT = "humanoid-football-mpo-snapshot"
+
+
+def _stack(obs_list: Sequence[Any]) -> Any:
+    if isinstance(obs_list[0], dict):
+        return {k: np.stack([o[k] for o in obs_list]) for k in obs_list[0]}
+    return np.stack(obs_list)
+
+
+def configure(config: MPOConfig, theta: Mapping[str, float]) -> MPOConfig:
+    """The agent's ``MPOConfig`` with ``theta^h`` applied (alpha/gamma per channel, lambda,
+    beta, learning rates); keys absent from ``theta`` keep the config's value."""
+    channels = tuple(
+        RewardChannel(c.name, float(theta.get(f"alpha/{c.name}", c.alpha)),
+                      float(theta.get(f"gamma/{c.name}", c.gamma)))
+        for c in config.channels
+    )
+    betas = sorted((int(k.split("/")[1]), v) for k, v in theta.items() if k.startswith("beta/"))
+    return dataclasses.replace(
+        config,
+        channels=channels,
+        prior_kl_lambda=float(theta.get("lambda", config.prior_kl_lambda)),
+        prior_weights=tuple(v for _, v in betas) if betas else config.prior_weights,
+        policy_lr=float(theta.get("policy_lr", config.policy_lr)),
+        critic_lr=float(theta.get("critic_lr", config.critic_lr)),
+    )
+
+
+class LeagueAgent:
+    """An MPO agent of the population with its own replay and hyper-parameters."""
+
+    def __init__(self, name: str, observation_space: gym.Space, action_space: gym.spaces.Box,
+                 config: MPOConfig, theta: Mapping[str, float],
+                 priors: Sequence[PriorPolicy] = (), seed: int = 0) -> None:
+        self.name = name
+        self.base_config = config
+        self.observation_space, self.action_space = observation_space, action_space
+        self.theta: dict[str, float] = dict(theta)
+        self.config = configure(config, theta)
+        self.learner = Learner(observation_space, action_space, self.config, priors)
+        self.actor = Actor(observation_space, action_space, self.config, seed=seed)
+        self.actor.load_policy(self.learner.policy_state_dict())
+        self.replay = SequenceReplay(config.replay_capacity)
+        self.rng = np.random.default_rng(seed)
+        self.env_steps = 0
+        self.learner_steps = 0
+        self.episodes = 0
+        self.last_stats: dict[str, float] = {}
+
+    # ------------------------------------------------------------------ hyper-parameters
+    def set_hyperparameters(self, theta: Mapping[str, float]) -> None:
+        """Applies ``theta^h`` to the learner: channel weights and discounts, prior weights,
+        lambda and the optimisers' learning rates."""
+        self.theta = dict(theta)
+        self.config = configure(self.base_config, theta)
+        learner = self.learner
+        learner.config = self.config
+        learner.alphas = torch.tensor([c.alpha for c in self.config.channels])
+        learner.gammas = torch.tensor([c.gamma for c in self.config.channels])
+        if learner.priors:
+            learner.prior_weights = normalised_prior_weights(len(learner.priors),
+                                                             self.config.prior_weights)
+        for opt, lr in ((learner.policy_opt, self.config.policy_lr),
+                        (learner.critic_opt, self.config.critic_lr)):
+            for group in opt.param_groups:
+                group["lr"] = lr
+
+    def inherit(self, parent: LeagueAgent) -> None:
+        """``(theta_j, theta^Q_j) <- (theta_l, theta^Q_l)``: copies the parent's networks,
+        targets, duals and optimiser moments. The child keeps its replay and counters; the
+        caller then sets the crossed-over, mutated ``theta^h``."""
+        steps = self.learner.num_steps
+        self.learner.load_state_dict(parent.learner.state_dict())
+        self.learner.num_steps = steps
+        self.actor.load_policy(self.learner.policy_state_dict())
+
+    # ------------------------------------------------------------------ acting and learning
+    def team(self, record: bool = True, deterministic: bool = False) -> AgentTeam:
+        return AgentTeam(self, record=record, deterministic=deterministic)
+
+    def learn(self) -> int:
+        """Runs the learner updates owed by the replay ratio; returns how many ran."""
+        due = updates_due(self.env_steps, self.config)
+        done = 0
+        while self.learner_steps < due and len(self.replay) > 0:
+            self.last_stats = self.learner.step(self.replay.sample(self.config.batch_size,
+                                                                   self.rng))
+            self.learner_steps += 1
+            done += 1
+        if done:
+            self.actor.load_policy(self.learner.policy_state_dict())
+        return done
+
+    # ------------------------------------------------------------------ files
+    def state_dict(self, with_replay: bool = True) -> dict[str, Any]:
+        replay = self.replay.state_dict() if with_replay else None
+        if replay is not None:
+            replay["data"] = {k: torch.from_numpy(np.ascontiguousarray(v))
+                              for k, v in replay["data"].items()}
+        return {
+            "name": self.name,
+            "theta": dict(self.theta),
+            "learner": self.learner.state_dict(),
+            "replay": replay,
+            "counters": {"env_steps": self.env_steps, "learner_steps": self.learner_steps,
+                         "episodes": self.episodes},
+            "rng": json.dumps(self.rng.bit_generator.state),
+            "actor_rng": self.actor.generator.get_state(),
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.learner.load_state_dict(state["learner"])
+        self.set_hyperparameters(state["theta"])
+        self.actor.load_policy(self.learner.policy_state_dict())
+        if state["replay"] is not None:
+            replay = dict(state["replay"])
+            replay["data"] = {k: v.numpy() for k, v in replay["data"].items()}
+            self.replay.load_state_dict(replay)
+        c = state["counters"]
+        self.env_steps, self.learner_steps = int(c["env_steps"]), int(c["learner_steps"])
+        self.episodes = int(c["episodes"])
+        self.rng.bit_generator.state = json.loads(state["rng"])
+        self.actor.generator.set_state(state["actor_rng"])
+
+    def save(self, path: str | Path, with_replay: bool = True) -> None:
+        with atomic_path(path) as tmp:
+            torch.save(self.state_dict(with_replay), tmp)
+
+    def load(self, path: str | Path) -> None:
+        self.load_state_dict(torch.load(path, weights_only=True))
+
+    def save_snapshot(self, path: str | Path, metadata: Mapping[str, Any] | None = None) -> None:
+        """A frozen copy of the policy for the evaluator pool: ``path`` (.safetensors) with
+        the policy weights and a ``.json`` beside it with the MPO config."""
+        save_policy_snapshot(self.learner.policy, self.config, path, metadata)
+
+
+class AgentTeam:
+    """The agent acting for all players of one side (batched; per-player state and adder)."""
+
+    def __init__(self, agent: LeagueAgent, record: bool, deterministic: bool) -> None:
+        self.agent, self.record, self.deterministic = agent, record, deterministic
+        self.players: list[str] = []
+
+    def reset(self, players: Sequence[str]) -> None:
+        cfg = self.agent.config
+        self.players = list(players)
+        self.state = self.agent.actor.initial_state(len(players))
+        self.adders = [SequenceAdder(cfg.stored_length, cfg.sequence_period) for _ in players]
+        self._pending: Any = None
+        self.returns = np.zeros(len(players))
+
+    def __call__(self, observations: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        obs = [observations[p] for p in self.players]
+        out = self.agent.actor.act(_stack(obs), self.state, deterministic=self.deterministic)
+        if self.record:
+            self._pending = (obs, [tuple(s[i].numpy() for s in self.state)
+                                   for i in range(len(obs))], out)
+        self.state = out.state
+        return {p: out.env_action[i] for i, p in enumerate(self.players)}
+
+    def observe(self, observations: Mapping[str, Any], rewards: Mapping[str, float],
+                terminations: Mapping[str, bool], truncations: Mapping[str, bool],
+                infos: Mapping[str, Any]) -> None:
+        """Step observer (``play_match``): writes each player's transition to the replay."""
+        if not self.record or self._pending is None:
+            return
+        obs, rows, out = self._pending
+        agent, cfg = self.agent, self.agent.config
+        for i, p in enumerate(self.players):
+            term = bool(terminations[p])
+            seqs = self.adders[i].add(obs[i], rows[i], out.action[i], out.log_prob[i],
+                                      extract_rewards(float(rewards[p]), infos[p], cfg.channels),
+                                      0.0 if term else 1.0)
+            self.returns[i] += float(rewards[p])
+            if term or truncations[p]:
+                seqs += self.adders[i].end_episode(observations[p],
+                                                   [s[i].numpy() for s in out.state])
+            for s in seqs:
+                agent.replay.add(s)
+        agent.env_steps += len(self.players)
+        if all(terminations[p] or truncations[p] for p in self.players):
+            agent.episodes += 1
+        self._pending = None
+
+
+# ---------------------------------------------------------------------- frozen snapshots
+def save_policy_snapshot(policy: PolicyNetwork, config: MPOConfig, path: str | Path,
+                         metadata: Mapping[str, Any] | None = None) -> None:
+    """Writes ``path`` (.safetensors policy weights) and ``path.with_suffix('.json')``."""
+    from safetensors.torch import save_file
+
+    path = Path(path).with_suffix(".safetensors")
+    tensors = {k: v.detach().contiguous().clone() for k, v in policy.state_dict().items()}
+    with atomic_path(path) as tmp:
+        save_file(tensors, str(tmp))
+    meta = {"format": SNAPSHOT_FORMAT, "version": 1, "mpo_config": config.to_dict(),
+            **dict(metadata or {})}
+    with atomic_path(path.with_suffix(".json")) as tmp:
+        tmp.write_text(json.dumps(meta, indent=1))
+
+
+def load_policy_snapshot(path: str | Path, observation_space: gym.Space,
+                         action_space: gym.spaces.Box) -> tuple[PolicyNetwork, dict[str, Any]]:
+    """Reads a snapshot written by :func:`save_policy_snapshot`: ``(policy, metadata)``."""
+    from safetensors.torch import load_file
+
+    path = Path(path).with_suffix(".safetensors")
+    meta = json.loads(path.with_suffix(".json").read_text())
+    if meta.get("format") != SNAPSHOT_FORMAT:
+        raise ValueError(f"{path.with_suffix('.json')} is not a {SNAPSHOT_FORMAT} file "
+                         f"(format {meta.get('format')!r})")
+    config = MPOConfig.from_dict(meta["mpo_config"])
+    policy = PolicyNetwork(observation_space, int(np.prod(action_space.shape)), config)
+    policy.load_state_dict(load_file(str(path)))
+    policy.eval()
+    return policy, meta
+
+
+class SnapshotPlayer:
+    """One player driven by a frozen snapshot (deterministic mean action, own LSTM state)."""
+
+    def __init__(self, policy: PolicyNetwork, action_space: gym.spaces.Box) -> None:
+        self.policy = policy
+        self.low, self.high = action_space.low, action_space.high
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = self.policy.initial_state(1)
+
+    @torch.no_grad()
+    def __call__(self, observation: Any) -> np.ndarray:
+        from baselines.mpo.networks import obs_to_torch
+
+        obs = map_obs(obs_to_torch(_stack([observation])), lambda x: x.unsqueeze(0))
+        mean, _, self.state = self.policy(obs, self.state)
+        a = np.clip(mean[0, 0].numpy(), -1.0, 1.0)
+        return self.low + 0.5 * (a + 1.0) * (self.high - self.low)
+
+
+class PolicyPrior:
+    """A frozen policy as a behaviour prior ``mu(.|h)`` for the prior-KL regulariser
+    (``baselines.mpo.priors``): the second generation's regularisation toward the best
+    first-generation agent (paper Sec. 4.1). Unrolls from a zero recurrent state."""
+
+    def __init__(self, policy: PolicyNetwork) -> None:
+        self.policy = policy.requires_grad_(False).eval()
+
+    def __call__(self, observations: Any) -> tuple[torch.Tensor, torch.Tensor]:
+        first = observations if isinstance(observations, torch.Tensor) else \
+            next(iter(observations.values()))
+        mean, std, _ = self.policy(observations, self.policy.initial_state(first.shape[1]))
+        return mean, std
