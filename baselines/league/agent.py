@@ -100,17 +100,41 @@ class LeagueAgent:
         """``(theta_j, theta^Q_j) <- (theta_l, theta^Q_l)``: copies the parent's networks,
         targets, duals and optimiser moments. The child keeps its replay and counters; the
         caller then sets the crossed-over, mutated ``theta^h``."""
+        self.inherit_state(parent.learner_state())
+
+    def learner_state(self) -> dict[str, Any]:
+        return self.learner.state_dict()
+
+    def inherit_state(self, learner_state: Mapping[str, Any]) -> None:
+        """:meth:`inherit` from a parent's :meth:`learner_state` (works across processes)."""
         steps = self.learner.num_steps
-        self.learner.load_state_dict(parent.learner.state_dict())
+        self.learner.load_state_dict(dict(learner_state))
         self.learner.num_steps = steps
+        self.set_hyperparameters(self.theta)  # the loaded optimisers carry the parent's lrs
         self.actor.load_policy(self.learner.policy_state_dict())
 
     # ------------------------------------------------------------------ acting and learning
     def team(self, record: bool = True, deterministic: bool = False) -> AgentTeam:
-        return AgentTeam(self, record=record, deterministic=deterministic)
+        """This agent's team acting with its current actor (recording into its own replay;
+        call :meth:`count` with the team's steps after the match)."""
+        return AgentTeam(self.actor, self.config, self.replay.add if record else None,
+                         deterministic)
 
-    def learn(self) -> int:
-        """Runs the learner updates owed by the replay ratio; returns how many ran."""
+    def add_experience(self, sequences: Sequence[dict[str, np.ndarray]], env_steps: int,
+                       episodes: int = 1) -> None:
+        """Experience collected elsewhere (a match worker) into this agent's replay."""
+        for seq in sequences:
+            self.replay.add(seq)
+        self.env_steps += int(env_steps)
+        self.episodes += int(episodes)
+
+    def policy_spec(self) -> dict[str, Any]:
+        """What a match worker needs to act as this agent: config and policy weights."""
+        return {"config": self.config.to_dict(), "weights": self.learner.policy_state_dict()}
+
+    def learn(self) -> dict[str, float]:
+        """Runs the learner updates owed by the replay ratio; returns ``updates`` (how many
+        ran) with the last update's diagnostics."""
         due = updates_due(self.env_steps, self.config)
         done = 0
         while self.learner_steps < due and len(self.replay) > 0:
@@ -120,7 +144,7 @@ class LeagueAgent:
             done += 1
         if done:
             self.actor.load_policy(self.learner.policy_state_dict())
-        return done
+        return {"updates": float(done), **(self.last_stats if done else {})}
 
     # ------------------------------------------------------------------ files
     def state_dict(self, with_replay: bool = True) -> dict[str, Any]:
@@ -167,23 +191,36 @@ class LeagueAgent:
 
 
 class AgentTeam:
-    """The agent acting for all players of one side (batched; per-player state and adder)."""
+    """An MPO actor acting for all players of one side: one batched call per step, one
+    recurrent state row and one sequence adder per player (the agent cloned into its team).
 
-    def __init__(self, agent: LeagueAgent, record: bool, deterministic: bool) -> None:
-        self.agent, self.record, self.deterministic = agent, record, deterministic
+    With ``record``, :meth:`observe` (a ``play_match`` step observer) cuts each player's
+    trajectory into replay sequences and hands them to ``sink``; ``channel_returns`` sums
+    each reward channel over the episode, per player.
+    """
+
+    def __init__(self, actor: Actor, config: MPOConfig, sink: Any = None,
+                 deterministic: bool = False) -> None:
+        self.actor, self.config, self.sink = actor, config, sink
+        self.deterministic = deterministic
         self.players: list[str] = []
 
+    @property
+    def record(self) -> bool:
+        return self.sink is not None
+
     def reset(self, players: Sequence[str]) -> None:
-        cfg = self.agent.config
+        cfg = self.config
         self.players = list(players)
-        self.state = self.agent.actor.initial_state(len(players))
+        self.state = self.actor.initial_state(len(players))
         self.adders = [SequenceAdder(cfg.stored_length, cfg.sequence_period) for _ in players]
         self._pending: Any = None
-        self.returns = np.zeros(len(players))
+        self.steps = 0
+        self.channel_returns = np.zeros((len(players), cfg.num_channels))
 
     def __call__(self, observations: Mapping[str, Any]) -> dict[str, np.ndarray]:
         obs = [observations[p] for p in self.players]
-        out = self.agent.actor.act(_stack(obs), self.state, deterministic=self.deterministic)
+        out = self.actor.act(_stack(obs), self.state, deterministic=self.deterministic)
         if self.record:
             self._pending = (obs, [tuple(s[i].numpy() for s in self.state)
                                    for i in range(len(obs))], out)
@@ -193,25 +230,23 @@ class AgentTeam:
     def observe(self, observations: Mapping[str, Any], rewards: Mapping[str, float],
                 terminations: Mapping[str, bool], truncations: Mapping[str, bool],
                 infos: Mapping[str, Any]) -> None:
-        """Step observer (``play_match``): writes each player's transition to the replay."""
+        """Step observer (``play_match``): writes each player's transition to ``sink``."""
         if not self.record or self._pending is None:
             return
         obs, rows, out = self._pending
-        agent, cfg = self.agent, self.agent.config
+        cfg = self.config
         for i, p in enumerate(self.players):
             term = bool(terminations[p])
-            seqs = self.adders[i].add(obs[i], rows[i], out.action[i], out.log_prob[i],
-                                      extract_rewards(float(rewards[p]), infos[p], cfg.channels),
+            r = extract_rewards(float(rewards[p]), infos[p], cfg.channels)
+            self.channel_returns[i] += r
+            seqs = self.adders[i].add(obs[i], rows[i], out.action[i], out.log_prob[i], r,
                                       0.0 if term else 1.0)
-            self.returns[i] += float(rewards[p])
             if term or truncations[p]:
                 seqs += self.adders[i].end_episode(observations[p],
                                                    [s[i].numpy() for s in out.state])
-            for s in seqs:
-                agent.replay.add(s)
-        agent.env_steps += len(self.players)
-        if all(terminations[p] or truncations[p] for p in self.players):
-            agent.episodes += 1
+            for seq in seqs:
+                self.sink(seq)
+        self.steps += len(self.players)
         self._pending = None
 
 

@@ -35,7 +35,10 @@ def _setup(seed: int = 0):
 
 def _play(env, agent, other):
     home, away = agent.team(), other.team()
-    return play_match(env, home, away, seed=1, observers=[home.observe, away.observe])
+    out = play_match(env, home, away, seed=1, observers=[home.observe, away.observe])
+    agent.add_experience([], home.steps)
+    other.add_experience([], away.steps)
+    return out
 
 
 def test_agent_plays_records_learns_and_applies_its_hyperparameters():
@@ -45,7 +48,8 @@ def test_agent_plays_records_learns_and_applies_its_hyperparameters():
     assert agent.learner.critic_opt.param_groups[0]["lr"] == 2e-3
     out = _play(env, agent, agent)  # self-play: both sides feed the same replay
     assert agent.env_steps == 2 * out.steps and len(agent.replay) > 0
-    assert agent.learn() > 0 and "critic_loss" in agent.last_stats
+    stats = agent.learn()
+    assert stats["updates"] > 0 and "critic_loss" in stats
     agent.set_hyperparameters({**agent.theta, "alpha/scoring": 0.5, "policy_lr": 5e-4})
     assert agent.learner.alphas[0].item() == 0.5
     assert agent.learner.policy_opt.param_groups[0]["lr"] == 5e-4

@@ -1,0 +1,3 @@
+from baselines.stage3.cli import main
+
+main()

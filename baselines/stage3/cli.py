@@ -1,0 +1,89 @@
+"""``python -m baselines.stage3``: train a football population (paper Sec. 3.4).
+
+Examples::
+
+    python -m baselines.stage3 --walker boxhead --population 4 --minutes 90 --workdir runs/s3
+    python -m baselines.stage3 --workdir runs/s3 --resume --minutes 120   # extend a run
+    python -m baselines.stage3 --tiny --workdir /tmp/s3                   # CI smoke run
+    python -m baselines.stage3 --backend ray --workers 2 --workdir runs/s3r
+    python -m baselines.stage3 --workdir runs/gen2 --regularise-to \\
+        runs/s3/evaluators/snapshot_3.safetensors --generation 2        # 2nd generation
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from baselines.stage3.config import ABLATIONS, PRESETS
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m baselines.stage3", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--workdir", required=True, help="folder of the run (created)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in --workdir (its saved config wins, budgets may grow)")
+    p.add_argument("--tiny", action="store_true", help="CI scale: seconds-long matches")
+    p.add_argument("--preset", choices=sorted(PRESETS), default="boxhead",
+                   help="configuration preset (default boxhead; paper = the paper's scale)")
+    p.add_argument("--walker", choices=("boxhead", "humanoid"), default=None,
+                   help="player body (default: the preset's, boxhead)")
+    p.add_argument("--team-size", type=int, default=None, help="players per team (1 or 2)")
+    p.add_argument("--population", type=int, default=None, help="agents in the population")
+    p.add_argument("--minutes", type=float, default=None, help="wall-clock budget (all resumes)")
+    p.add_argument("--max-env-steps", type=int, default=None,
+                   help="stop after this many env steps (players x control steps); 0 = no limit")
+    p.add_argument("--ablation", choices=sorted(ABLATIONS), default=None,
+                   help="Sec. 7 ablation: full (default), sparse, no_priors, coordination")
+    p.add_argument("--eval-matches", type=int, default=None,
+                   help="evaluation matches per agent per round (paper: 64)")
+    p.add_argument("--eval-every", type=int, default=None, help="env steps between Elo rounds")
+    p.add_argument("--evaluators", nargs="*", default=None,
+                   help="evaluator names or snapshot files (default: random + scripted bots)")
+    p.add_argument("--decoder", default=None,
+                   help="NPMP decoder (Stage 1) to act in its latent space (humanoid)")
+    p.add_argument("--priors", nargs="*", default=None, help="drill prior files from Stage 2")
+    p.add_argument("--regularise-to", default=None,
+                   help="snapshot of the best 1st-generation agent to regularise toward")
+    p.add_argument("--generation", type=int, default=None, help="generation number (logged)")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local: one process; ray: workers and learners as Ray actors")
+    p.add_argument("--workers", type=int, default=1, help="match workers (matches per round)")
+    p.add_argument("--ray-address", default=None,
+                   help="ray.init(address=...) of an existing cluster (default: local instance)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> Any:
+    overrides = {k: v for k, v in {
+        "walker": args.walker, "team_size": args.team_size, "population": args.population,
+        "minutes": args.minutes, "max_env_steps": args.max_env_steps, "ablation": args.ablation,
+        "eval_matches": args.eval_matches, "eval_every_steps": args.eval_every,
+        "evaluators": tuple(args.evaluators) if args.evaluators is not None else None,
+        "decoder": args.decoder, "priors": tuple(args.priors) if args.priors else None,
+        "regularise_to": args.regularise_to, "generation": args.generation, "seed": args.seed,
+    }.items() if v is not None}
+    return PRESETS["tiny" if args.tiny else args.preset](**overrides)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    from baselines.common.extras import require
+
+    require("torch", "to train Stage 3")
+    from baselines.stage3.train import Stage3Run
+
+    args = build_parser().parse_args(argv)
+    config = config_from_args(args)
+    run = Stage3Run(config, args.workdir, resume=args.resume, backend=args.backend,
+                    num_workers=args.workers, ray_address=args.ray_address,
+                    show_progress=not args.no_progress)
+    try:
+        summary = run.run()
+    finally:
+        run.close()
+    print(json.dumps(summary, indent=1))
+    return summary

@@ -1,0 +1,168 @@
+"""Stage 3 configuration: the football population (paper Sec. 3.4, 4.1, 4.2, 7).
+
+One dataclass with every knob of the league loop; presets ``tiny`` (CI: seconds-long
+matches, tiny networks), ``boxhead`` (the default: a 90-minute BoxHead run on 2 CPUs) and
+``paper`` (the paper's scale: population 16, 45 s training matches, 64 evaluation matches of
+90 s, LSTM agents). Ablations of Sec. 7 ("Ablation Study") are named channel / prior
+settings applied on top of any preset (:data:`ABLATIONS`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from baselines.league.pbt import PBTConfig, football_hyper_specs
+from baselines.mpo.config import RewardChannel
+from baselines.mpo.football import FOOTBALL_CHANNELS
+
+#: Sec. 7 ablations: which reward channels the agents optimise and whether priors are used.
+#: ``full``: sparse game rewards + the two dense shaping channels, drill priors when given.
+#: ``sparse``: scoring / conceding only. ``no_priors``: shaping but lambda = 0.
+#: ``coordination``: full + the extra coordination shaping (territory, passing velocity).
+ABLATIONS: dict[str, dict[str, Any]] = {
+    "full": {"channels": FOOTBALL_CHANNELS, "use_priors": True},
+    "sparse": {"channels": FOOTBALL_CHANNELS[:2], "use_priors": True},
+    "no_priors": {"channels": FOOTBALL_CHANNELS, "use_priors": False},
+    "coordination": {
+        "channels": FOOTBALL_CHANNELS + (
+            RewardChannel("territory", alpha=0.01, gamma=0.9),
+            RewardChannel("vel_ball_to_teammate_after_kick", alpha=0.01, gamma=0.9),
+        ),
+        "use_priors": True,
+    },
+}
+
+
+@dataclass
+class Stage3Config:
+    """Everything one Stage 3 run needs (saved as ``config.json`` in the workdir)."""
+
+    # --- Population and budget.
+    walker: str = "boxhead"
+    team_size: int = 1
+    population: int = 4
+    minutes: float = 90.0  # wall-clock budget, summed over resumed runs
+    max_env_steps: int = 0  # 0: no limit (all players of all agents counted)
+    ablation: str = "full"
+    seed: int = 0
+
+    # --- Matches (Sec. 2: training matches last 45 s; evaluation 90 s).
+    train_time_limit: float = 45.0
+    eval_time_limit: float = 90.0
+    eval_matches: int = 64  # per agent per evaluation round, cycling through the pool
+    eval_every_steps: int = 200_000  # env steps between evaluation rounds
+    evaluators: tuple[str, ...] = ()  # empty: every built-in evaluator for the walker
+    snapshot_every_evals: int = 2  # freeze the top agent into the pool every k rounds (0: never)
+    max_snapshots: int = 4
+
+    # --- League bookkeeping.
+    payoff_decay: float = 0.99  # per recorded match
+    elo_k: float = 16.0
+    checkpoint_every_matches: int = 1
+    checkpoint_replay: bool = True
+
+    # --- Outer loop (PBT) and inner loop (MPO overrides on top of the preset network).
+    eligible_steps: int = 500_000
+    mutation_scale: float = 0.2
+    crossover_rate: float = 0.5
+    mutation_rate: float = 0.5
+    mpo: dict[str, Any] = field(default_factory=dict)
+
+    # --- Priors and generations (Sec. 3.4, 4.1).
+    decoder: str | None = None  # NPMP decoder file: act in its latent space (humanoid)
+    priors: tuple[str, ...] = ()  # drill prior files from Stage 2
+    regularise_to: str | None = None  # snapshot of the best 1st-generation agent
+    generation: int = 1
+
+    def __post_init__(self) -> None:
+        if self.ablation not in ABLATIONS:
+            raise ValueError(f"unknown ablation {self.ablation!r}; choose from {list(ABLATIONS)}")
+        if self.population < 2:
+            raise ValueError("PBT needs a population of at least 2 agents")
+        if self.walker not in ("boxhead", "humanoid"):
+            raise ValueError(f"walker must be 'boxhead' or 'humanoid', got {self.walker!r}")
+        self.evaluators = tuple(self.evaluators)
+        self.priors = tuple(self.priors)
+
+    @property
+    def channels(self) -> tuple[RewardChannel, ...]:
+        return tuple(ABLATIONS[self.ablation]["channels"])
+
+    @property
+    def use_priors(self) -> bool:
+        return bool(ABLATIONS[self.ablation]["use_priors"]) and bool(self.priors)
+
+    def num_priors(self) -> int:
+        return (len(self.priors) if self.use_priors else 0) + int(self.regularise_to is not None)
+
+    def pbt(self) -> PBTConfig:
+        return PBTConfig(specs=football_hyper_specs(self.channels, self.num_priors(),
+                                                    self.mutation_scale),
+                         eligible_steps=self.eligible_steps, crossover_rate=self.crossover_rate,
+                         mutation_rate=self.mutation_rate)
+
+    def env_kwargs(self, evaluation: bool = False) -> dict[str, Any]:
+        return {"team_size": self.team_size, "walker": self.walker,
+                "time_limit": self.eval_time_limit if evaluation else self.train_time_limit}
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Stage3Config:
+        return cls(**d)
+
+
+#: Small feed-forward MPO for BoxHead on a few CPU cores.
+BOXHEAD_MPO: dict[str, Any] = dict(
+    use_lstm=False, encoder_sizes=(64, 64), policy_head_sizes=(64,), critic_head_sizes=(64, 64),
+    player_encoder_sizes=(32,), attention_heads=2, attention_dim=16, sequence_length=5,
+    sequence_period=4, batch_size=32, replay_ratio=32.0, min_replay_size=2_000,
+    replay_capacity=20_000, policy_lr=3e-4, critic_lr=3e-4, target_update_period=50,
+    epsilon_mean=1e-2, epsilon_stddev=1e-4, num_samples=10, init_temperature=1.0,
+)
+
+#: Smallest networks and batches (CI).
+TINY_MPO: dict[str, Any] = dict(
+    BOXHEAD_MPO, encoder_sizes=(16, 16), policy_head_sizes=(16,), critic_head_sizes=(16, 16),
+    player_encoder_sizes=(8,), attention_dim=8, batch_size=4, replay_ratio=4.0,
+    min_replay_size=40, replay_capacity=2_000, num_samples=4,
+)
+
+
+def tiny(**overrides: Any) -> Stage3Config:
+    """CI scale: 2-3 agents, 1 s matches, a few evaluation matches; a run takes seconds."""
+    kw: dict[str, Any] = dict(
+        population=3, minutes=2.0, max_env_steps=1_200, train_time_limit=1.0,
+        eval_time_limit=1.0, eval_matches=2, eval_every_steps=400, eligible_steps=300,
+        snapshot_every_evals=1, max_snapshots=2, payoff_decay=0.95, mpo=dict(TINY_MPO),
+    )
+    kw.update(overrides)
+    return Stage3Config(**kw)
+
+
+def boxhead(**overrides: Any) -> Stage3Config:
+    """Default: a BoxHead 1v1 population of 4 on 2 CPUs (short matches, small networks)."""
+    kw: dict[str, Any] = dict(
+        train_time_limit=15.0, eval_time_limit=15.0, eval_matches=8, eval_every_steps=20_000,
+        eligible_steps=40_000, mpo=dict(BOXHEAD_MPO),
+    )
+    kw.update(overrides)
+    return Stage3Config(**kw)
+
+
+def paper(**overrides: Any) -> Stage3Config:
+    """The paper's scale (Sec. 4.1-4.2): 2v2 humanoids, 16 agents, 45 s training matches,
+    64 evaluation matches of 90 s, LSTM agents with the MPOConfig defaults."""
+    kw: dict[str, Any] = dict(
+        walker="humanoid", team_size=2, population=16, minutes=6 * 7 * 24 * 60.0,
+        train_time_limit=45.0, eval_time_limit=90.0, eval_matches=64,
+        eval_every_steps=50_000_000, eligible_steps=100_000_000, mpo={},
+    )
+    kw.update(overrides)
+    return Stage3Config(**kw)
+
+
+PRESETS = {"tiny": tiny, "boxhead": boxhead, "paper": paper}

@@ -1,0 +1,459 @@
+"""The Stage 3 orchestrator: a football population trained by self-play and PBT.
+
+Paper Algorithm 1 with the football choices of Sec. 3.4 and the appendix "Multi-Agent
+Population Fitness Measure", evaluated as in Sec. 4.2. One *round*:
+
+1. Matchmaking: one pair ``(i, j)`` per match worker, uniform with replacement; each agent is
+   cloned into its team and every player acts on its own observation.
+2. The workers play the matches; each side's replay sequences go to that agent's replay.
+3. UpdateFitness: each result enters the decayed beta payoff table.
+4. Inner loop: every agent that played runs the MPO updates its replay ratio owes.
+5. Eligible -> Select (child = minimum Nash-averaging fitness, parent uniform) -> inherit
+   networks -> Mutate(Crossover(theta^h)); the child's payoff counts are reset.
+6. Every ``eval_every_steps``: each agent plays ``eval_matches`` against the held-out evaluator
+   pool (never trained against) and Elo is updated; every ``snapshot_every_evals`` rounds the
+   top agent is frozen into the pool.
+
+Files in the workdir (all written atomically; resumable with ``resume=True``):
+``config.json``, ``league.json`` (counters, theta^h, payoff counts, Elo, evaluator pool, RNG
+states, logs), ``agents/agent_<i>.<n>.pt`` (networks, optimisers, replay: weights-only torch
+files), ``evaluators/snapshot_<k>.safetensors|json``, and the reports ``elo.csv``,
+``fitness.csv``, ``payoff.csv``, ``evolution.csv``, ``metrics.csv``, ``summary.json``,
+``elo.png``, ``payoff.png`` (and TensorBoard events under ``tb/`` if tensorboard is installed).
+
+What a kill loses: the round in flight (its matches and updates) and everything since the last
+checkpoint (``checkpoint_every_matches``, default every round). Ray actors' own torch RNG
+streams are not checkpointed, so a resumed Ray run is not bit-identical.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import json
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from baselines.common.files import atomic_path, remove_stale_temporaries
+from baselines.common.progress import progress
+from baselines.league.agent import LeagueAgent, PolicyPrior, load_policy_snapshot
+from baselines.league.elo import EloTable, top_k
+from baselines.league.evaluators import available_evaluators, is_snapshot
+from baselines.league.match import sample_pair
+from baselines.league.payoff import PayoffTable
+from baselines.league.pbt import evolve, sample_hyperparameters
+from baselines.league.worker import MatchWorker, make_backend
+from baselines.mpo.config import MPOConfig
+from baselines.mpo.football import football_observation_spec
+from baselines.mpo.networks import PolicyNetwork
+from baselines.stage3.config import Stage3Config
+
+LEAGUE_FILE = "league.json"
+CONFIG_FILE = "config.json"
+
+
+def make_env(config: dict[str, Any], evaluation: bool = False) -> Any:
+    """The football ParallelEnv of a run (in the NPMP latent space when a decoder is set)."""
+    import football_env
+
+    cfg = Stage3Config.from_dict(config)
+    env = football_env.parallel_env(**cfg.env_kwargs(evaluation))
+    if cfg.decoder:
+        from wrappers import NPMPLatentActionParallel
+
+        env = NPMPLatentActionParallel(env, cfg.decoder)
+    return env
+
+
+def load_drill_priors(paths: Sequence[str]) -> list[Any]:
+    """Drill priors written by Stage 2, as ``baselines.mpo.priors.PriorPolicy`` callables.
+
+    Hook into helper "policy"'s ``baselines.stage2.load_prior(path)``; fails fast with a
+    clear message when that module is not part of this checkout."""
+    try:
+        from baselines.stage2 import load_prior
+    except ImportError as error:
+        raise SystemExit(
+            "drill priors need baselines.stage2.load_prior (Stage 2), which this checkout "
+            f"does not have ({error}); run Stage 3 without --priors (e.g. BoxHead)") from error
+    return [load_prior(p) for p in paths]
+
+
+def mpo_config(config: Stage3Config, observation_space: Any) -> MPOConfig:
+    return MPOConfig(**{**config.mpo, "observation_spec": football_observation_spec(
+        observation_space), "channels": config.channels, "eval_every": 0,
+        "checkpoint_every": 0, "seed": config.seed})
+
+
+def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    fields: list[str] = []
+    for r in rows:
+        fields += [k for k in r if k not in fields]
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _tensorboard(logdir: Path, purge_step: int) -> Any:
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        return None
+    return SummaryWriter(str(logdir), purge_step=purge_step or None)
+
+
+class Stage3Run:
+    """One resumable Stage 3 run in ``workdir`` (see the module docstring)."""
+
+    def __init__(self, config: Stage3Config, workdir: str | Path, resume: bool = False,
+                 backend: str = "local", num_workers: int = 1, ray_address: str | None = None,
+                 show_progress: bool = True) -> None:
+        self.workdir = Path(workdir)
+        self.workdir.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(self.workdir)
+        league_path = self.workdir / LEAGUE_FILE
+        if league_path.exists() and not resume:
+            raise FileExistsError(f"{self.workdir} already holds a Stage 3 run: pass --resume "
+                                  "to continue it, or choose another --workdir")
+        if resume and league_path.exists():
+            saved = Stage3Config.from_dict(json.loads((self.workdir / CONFIG_FILE).read_text()))
+            # Budgets may be extended on resume; everything else comes from the saved run.
+            saved.minutes, saved.max_env_steps = config.minutes, config.max_env_steps
+            config = saved
+        self.config = config
+        with atomic_path(self.workdir / CONFIG_FILE) as tmp:
+            tmp.write_text(json.dumps(config.to_dict(), indent=1))
+        self.show_progress = show_progress
+        self.backend = make_backend(backend, ray_address)
+        self.env_fn = functools.partial(make_env, config.to_dict())
+        probe = self.env_fn(False)
+        agent0 = probe.possible_agents[0]
+        self.observation_space = probe.observation_space(agent0)
+        self.action_space = probe.action_space(agent0)
+        probe.close()
+        self.mpo = mpo_config(config, self.observation_space)
+        self.pbt = config.pbt()
+        self.names = [f"agent_{i}" for i in range(config.population)]
+        self.rng = np.random.default_rng(config.seed)
+        torch.manual_seed(config.seed)
+        self.thetas = [sample_hyperparameters(self.pbt, self.rng) for _ in self.names]
+        priors = self._priors()
+        self.agents = [self.backend.create(LeagueAgent, name, self.observation_space,
+                                           self.action_space, self.mpo, theta, priors,
+                                           config.seed * 1000 + i)
+                       for i, (name, theta) in enumerate(zip(self.names, self.thetas))]
+        self.workers = [self._new_worker(k) for k in range(max(1, num_workers))]
+        self.payoff = PayoffTable(config.population, config.payoff_decay)
+        self.elo = EloTable(config.elo_k, anchors=["random"])
+        self.pool: dict[str, str] = {n: n for n in (config.evaluators or
+                                                    available_evaluators(config.walker))}
+        self.counters = {"env_steps": 0, "matches": 0, "rounds": 0, "steps_since_evolution": 0,
+                         "evaluations": 0, "last_eval_steps": -1, "elapsed_s": 0.0,
+                         "checkpoints": 0, "workers_replaced": 0, "snapshots": 0}
+        self.logs: dict[str, list[dict[str, Any]]] = {
+            "elo": [], "fitness": [], "evolution": [], "metrics": []}
+        self.agent_files: list[str] = []
+        self.on_round: Callable[[Stage3Run], None] | None = None  # test / monitoring hook
+        if resume and league_path.exists():
+            self._load(json.loads(league_path.read_text()))
+        self.tb = _tensorboard(self.workdir / "tb", self.counters["env_steps"])
+
+    # ------------------------------------------------------------------ construction
+    def _priors(self) -> list[Any]:
+        cfg = self.config
+        priors = load_drill_priors(cfg.priors) if cfg.use_priors else []
+        if cfg.regularise_to:
+            policy, _ = load_policy_snapshot(cfg.regularise_to, self.observation_space,
+                                             self.action_space)
+            priors.append(PolicyPrior(policy))
+        return priors
+
+    def _new_worker(self, k: int) -> Any:
+        return self.backend.create(MatchWorker, self.env_fn, self.config.seed + 7919 * (k + 1))
+
+    def _call(self, k: int, method: str, *args: Any) -> Any:
+        return self.backend.call(self.agents[k], method, *args)
+
+    def _map_agents(self, calls: Sequence[tuple[int, str, tuple]]) -> list[Any]:
+        return self.backend.map([(self.agents[k], m, a) for k, m, a in calls])
+
+    def _map_workers(self, calls: Sequence[tuple[str, tuple]]) -> list[Any]:
+        """Runs calls round-robin on the workers; a dead worker is replaced and its calls
+        resubmitted (up to 3 times)."""
+        for attempt in range(4):
+            n = len(self.workers)
+            try:
+                return self.backend.map([(self.workers[c % n], m, a)
+                                         for c, (m, a) in enumerate(calls)])
+            except Exception as error:  # noqa: BLE001 - re-raised unless a worker died
+                if attempt == 3 or not self.backend.is_failure(error):
+                    raise
+                self._replace_dead_workers()
+        raise AssertionError("unreachable")
+
+    def _replace_dead_workers(self) -> None:
+        for k, worker in enumerate(self.workers):
+            try:
+                self.backend.call(worker, "ping")
+            except Exception as error:  # noqa: BLE001
+                if not self.backend.is_failure(error):
+                    raise
+                self.workers[k] = self._new_worker(k)
+                self.counters["workers_replaced"] += 1
+
+    # ------------------------------------------------------------------ the loop
+    def elapsed(self) -> float:
+        return self.counters["elapsed_s"] + (time.monotonic() - self._start)
+
+    def done(self) -> bool:
+        cfg = self.config
+        if cfg.max_env_steps and self.counters["env_steps"] >= cfg.max_env_steps:
+            return True
+        return self.elapsed() >= cfg.minutes * 60.0
+
+    def run(self) -> dict[str, Any]:
+        """Trains until the budget is spent; returns the summary (also ``summary.json``)."""
+        self._start = time.monotonic()
+        c, cfg = self.counters, self.config
+        total = cfg.max_env_steps or None
+        bar = progress(total=total, initial=min(c["env_steps"], total or c["env_steps"]),
+                       desc="stage3", unit="step", disable=not self.show_progress)
+        if c["evaluations"] == 0:
+            self.evaluate()
+            self.checkpoint()
+        while not self.done():
+            before = c["env_steps"]
+            self.play_round()
+            bar.update(c["env_steps"] - before)
+            best = max(self.elo.rating(n) for n in self.names)
+            bar.set_postfix(top_elo=f"{best:.0f}", matches=c["matches"])
+            if self.on_round is not None:
+                self.on_round(self)
+        bar.close()
+        if c["last_eval_steps"] != c["env_steps"]:
+            self.evaluate()
+        self.checkpoint()
+        return self.summary()
+
+    def play_round(self) -> None:
+        c, cfg = self.counters, self.config
+        t0 = time.monotonic()
+        pairs = [sample_pair(cfg.population, self.rng) for _ in self.workers]
+        involved = sorted({k for pair in pairs for k in pair})
+        specs = dict(zip(involved, self._map_agents([(k, "policy_spec", ()) for k in involved])))
+        seeds = [cfg.seed * 1_000_003 + c["matches"] + m for m in range(len(pairs))]
+        reports = self._map_workers([("train_match", (specs[i], specs[j], s))
+                                     for (i, j), s in zip(pairs, seeds)])
+        round_steps = 0
+        channel_returns: list[list[float]] = []
+        for (i, j), rep in zip(pairs, reports):
+            self.payoff.record(i, j, rep.result)
+            for side, k in enumerate((i, j)):
+                self._call(k, "add_experience", rep.sequences[side], rep.env_steps[side])
+                channel_returns.append(rep.channel_returns[side])
+            round_steps += sum(rep.env_steps)
+            c["matches"] += 1
+        c["env_steps"] += round_steps
+        c["steps_since_evolution"] += round_steps
+        c["rounds"] += 1
+        stats = self._map_agents([(k, "learn", ()) for k in involved])
+        row: dict[str, Any] = {"env_steps": c["env_steps"], "elapsed_s": round(self.elapsed(), 2),
+                               "matches": c["matches"],
+                               "steps_per_s": round(round_steps / max(time.monotonic() - t0,
+                                                                      1e-9), 2),
+                               "updates": sum(s["updates"] for s in stats)}
+        for key in ("critic_loss", "prior_kl"):
+            vals = [s[key] for s in stats if key in s]
+            if vals:
+                row[key] = float(np.mean(vals))
+        for ch, value in zip(self.mpo.channels, np.mean(channel_returns, axis=0)):
+            row[f"return/{ch.name}"] = round(float(value), 5)
+        self.logs["metrics"].append(row)
+        if self.tb is not None:
+            for key, value in row.items():
+                if key != "env_steps":
+                    self.tb.add_scalar(key, value, c["env_steps"])
+        if self.pbt.eligible_steps <= c["steps_since_evolution"]:
+            self.evolve()
+        if c["env_steps"] - max(c["last_eval_steps"], 0) >= cfg.eval_every_steps:
+            self.evaluate()
+        if c["rounds"] % max(1, cfg.checkpoint_every_matches // len(self.workers)) == 0:
+            self.checkpoint()
+
+    def evolve(self) -> None:
+        """One PBT event (Algorithm 1, lines 14-17) on Nash-averaging fitness."""
+        c = self.counters
+        nash, fitness = self.payoff.fitness()
+        child, parent, theta = evolve(fitness, self.thetas, self.pbt, self.rng)
+        self._call(child, "inherit_state", self._call(parent, "learner_state"))
+        self._call(child, "set_hyperparameters", theta)
+        self.thetas[child] = theta
+        self.payoff.reset_agent(child)
+        self.elo.set(self.names[child], self.elo.rating(self.names[parent]))
+        self.logs["evolution"].append({"env_steps": c["env_steps"], "child": self.names[child],
+                                       "parent": self.names[parent],
+                                       "child_fitness": round(float(fitness[child]), 4),
+                                       "parent_fitness": round(float(fitness[parent]), 4),
+                                       **{k: round(v, 6) for k, v in theta.items()}})
+        c["steps_since_evolution"] = 0
+
+    def _pool_spec(self, spec: str) -> str:
+        return str(self.workdir / spec) if is_snapshot(spec) else spec
+
+    def evaluate(self) -> None:
+        """Elo round: every agent against the evaluator pool (Sec. 4.2)."""
+        c, cfg = self.counters, self.config
+        pool = list(self.pool.items())
+        specs = self._map_agents([(k, "policy_spec", ()) for k in range(cfg.population)])
+        calls, keys = [], []
+        for k in range(cfg.population):
+            for m in range(cfg.eval_matches):
+                name, spec = pool[m % len(pool)]
+                home = (m // len(pool)) % 2 == 0
+                seed = 10_000_019 + cfg.seed * 7_919 + c["evaluations"] * 100_003 + m
+                calls.append(("eval_match", (specs[k], self._pool_spec(spec), home, seed)))
+                keys.append((k, name))
+        results = self._map_workers(calls)
+        goal_diff: dict[tuple[str, str], list[int]] = {}
+        for (k, name), (result, diff) in zip(keys, results):
+            self.elo.record(self.names[k], name, result)
+            goal_diff.setdefault((self.names[k], name), []).append(diff)
+        c["evaluations"] += 1
+        c["last_eval_steps"] = c["env_steps"]
+        nash, fitness = self.payoff.fitness()
+        for k, name in enumerate(self.names):
+            self.logs["fitness"].append({"env_steps": c["env_steps"], "agent": name,
+                                         "fitness": round(float(fitness[k]), 5),
+                                         "nash": round(float(nash[k]), 5)})
+        for name in [*self.names, *self.pool]:
+            kind = "agent" if name in self.names else "evaluator"
+            row = {"env_steps": c["env_steps"], "elapsed_s": round(self.elapsed(), 2),
+                   "player": name, "kind": kind, "elo": round(self.elo.rating(name), 2)}
+            for evaluator in self.pool:
+                diffs = goal_diff.get((name, evaluator))
+                if diffs:
+                    row[f"goal_diff/{evaluator}"] = round(float(np.mean(diffs)), 4)
+            self.logs["elo"].append(row)
+        best = top_k(self.elo.ratings, self.names, 3)
+        if self.tb is not None:
+            self.tb.add_scalar("elo/top1", best[0][1], c["env_steps"])
+            self.tb.add_scalar("elo/top3_mean", float(np.mean([r for _, r in best])),
+                               c["env_steps"])
+        if cfg.snapshot_every_evals and c["evaluations"] % cfg.snapshot_every_evals == 0:
+            self._snapshot(best[0][0])
+
+    def _snapshot(self, name: str) -> None:
+        """Freezes agent ``name`` into the evaluator pool (keeping ``max_snapshots``)."""
+        from baselines.league.agent import save_policy_snapshot
+
+        c = self.counters
+        k = self.names.index(name)
+        spec = self._call(k, "policy_spec")
+        policy = PolicyNetwork(self.observation_space, int(np.prod(self.action_space.shape)),
+                               MPOConfig.from_dict(spec["config"]))
+        policy.load_state_dict(spec["weights"])
+        snap = f"snapshot_{c['snapshots']}"
+        rel = f"evaluators/{snap}.safetensors"
+        save_policy_snapshot(policy, MPOConfig.from_dict(spec["config"]), self.workdir / rel,
+                             {"agent": name, "env_steps": c["env_steps"],
+                              "walker": self.config.walker, "team_size": self.config.team_size})
+        self.pool[snap] = rel
+        self.elo.set(snap, self.elo.rating(name))
+        c["snapshots"] += 1
+        snapshots = [n for n in self.pool if n.startswith("snapshot_")]
+        for old in snapshots[:-self.config.max_snapshots]:
+            del self.pool[old]
+
+    # ------------------------------------------------------------------ files
+    def checkpoint(self) -> None:
+        c = self.counters
+        c["elapsed_s"] = self.elapsed()
+        self._start = time.monotonic()
+        n = c["checkpoints"] + 1
+        folder = self.workdir / "agents"
+        folder.mkdir(exist_ok=True)
+        states = self._map_agents([(k, "state_dict", (self.config.checkpoint_replay,))
+                                   for k in range(self.config.population)])
+        files = []
+        for name, state in zip(self.names, states):
+            path = folder / f"{name}.{n}.pt"
+            with atomic_path(path) as tmp:
+                torch.save(state, tmp)
+            files.append(path.name)
+        c["checkpoints"] = n
+        old, self.agent_files = self.agent_files, files
+        with atomic_path(self.workdir / LEAGUE_FILE) as tmp:
+            tmp.write_text(json.dumps(self._state(), indent=1))
+        for f in old:  # only after league.json names the new files
+            (folder / f).unlink(missing_ok=True)
+        self.write_reports()
+
+    def _state(self) -> dict[str, Any]:
+        return {
+            "counters": self.counters,
+            "thetas": self.thetas,
+            "payoff": self.payoff.state_dict(),
+            "elo": self.elo.state_dict(),
+            "pool": self.pool,
+            "rng": self.rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state().tolist(),
+            "agent_files": self.agent_files,
+            "logs": self.logs,
+        }
+
+    def _load(self, state: dict[str, Any]) -> None:
+        self.counters.update(state["counters"])
+        self.thetas = [dict(t) for t in state["thetas"]]
+        self.payoff = PayoffTable.from_state_dict(state["payoff"])
+        self.elo = EloTable.from_state_dict(state["elo"])
+        self.pool = dict(state["pool"])
+        self.rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(torch.tensor(state["torch_rng"], dtype=torch.uint8))
+        self.agent_files = list(state["agent_files"])
+        self.logs = {k: list(v) for k, v in state["logs"].items()}
+        self._map_agents([(k, "load", (str(self.workdir / "agents" / f),))
+                          for k, f in enumerate(self.agent_files)])
+
+    def summary(self) -> dict[str, Any]:
+        c = self.counters
+        nash, fitness = self.payoff.fitness()
+        summary = {
+            "env_steps": c["env_steps"], "matches": c["matches"],
+            "evaluations": c["evaluations"], "elapsed_s": round(c["elapsed_s"], 1),
+            "workers_replaced": c["workers_replaced"],
+            "top3": [{"agent": n, "elo": round(r, 1)} for n, r in
+                     top_k(self.elo.ratings, self.names, 3)],
+            "fitness": dict(zip(self.names, np.round(fitness, 4).tolist())),
+            "nash": dict(zip(self.names, np.round(nash, 4).tolist())),
+            "evaluator_elo": {n: round(self.elo.rating(n), 1) for n in self.pool},
+        }
+        with atomic_path(self.workdir / "summary.json") as tmp:
+            tmp.write_text(json.dumps(summary, indent=1))
+        return summary
+
+    def write_reports(self) -> None:
+        """CSV tables and PNG plots of everything logged so far (rewritten atomically)."""
+        from baselines.league.plots import plot_elo, plot_payoff
+
+        for name in ("elo", "fitness", "evolution", "metrics"):
+            _write_csv(self.workdir / f"{name}.csv", self.logs[name])
+        m = self.payoff.payoff()
+        _write_csv(self.workdir / "payoff.csv",
+                   [{"agent": a, **{b: round(float(m[i, j]), 4) for j, b in
+                                    enumerate(self.names)}} for i, a in enumerate(self.names)])
+        if self.logs["elo"]:
+            plot_elo(self.logs["elo"], self.workdir / "elo.png")
+        plot_payoff(m, self.names, self.workdir / "payoff.png")
+        if self.tb is not None:
+            self.tb.flush()
+
+    def close(self) -> None:
+        if self.tb is not None:
+            self.tb.close()
+        self.backend.shutdown()
