@@ -226,7 +226,7 @@ class Stage3Run:
                        desc="stage3", unit="step", disable=not self.show_progress)
         if c["evaluations"] == 0:
             self.evaluate()
-            self.checkpoint()
+            self.checkpoint(plots=True)
         while not self.done():
             before = c["env_steps"]
             self.play_round()
@@ -238,7 +238,7 @@ class Stage3Run:
         bar.close()
         if c["last_eval_steps"] != c["env_steps"]:
             self.evaluate()
-        self.checkpoint()
+        self.checkpoint(plots=True)
         return self.summary()
 
     def play_round(self) -> None:
@@ -281,10 +281,12 @@ class Stage3Run:
                     self.tb.add_scalar(key, value, c["env_steps"])
         if self.pbt.eligible_steps <= c["steps_since_evolution"]:
             self.evolve()
-        if c["env_steps"] - max(c["last_eval_steps"], 0) >= cfg.eval_every_steps:
+        evaluated = c["env_steps"] - max(c["last_eval_steps"], 0) >= cfg.eval_every_steps
+        if evaluated:
             self.evaluate()
-        if c["rounds"] % max(1, cfg.checkpoint_every_matches // len(self.workers)) == 0:
-            self.checkpoint()
+        if evaluated or c["rounds"] % max(1, cfg.checkpoint_every_matches
+                                          // len(self.workers)) == 0:
+            self.checkpoint(plots=evaluated)
 
     def evolve(self) -> None:
         """One PBT event (Algorithm 1, lines 14-17) on Nash-averaging fitness."""
@@ -371,7 +373,8 @@ class Stage3Run:
             del self.pool[old]
 
     # ------------------------------------------------------------------ files
-    def checkpoint(self) -> None:
+    def checkpoint(self, plots: bool = False) -> None:
+        """Agents, then ``league.json`` naming them, then the reports (plots on request)."""
         c = self.counters
         c["elapsed_s"] = self.elapsed()
         self._start = time.monotonic()
@@ -392,7 +395,7 @@ class Stage3Run:
             tmp.write_text(json.dumps(self._state(), indent=1))
         for f in old:  # only after league.json names the new files
             (folder / f).unlink(missing_ok=True)
-        self.write_reports()
+        self.write_reports(plots)
 
     def _state(self) -> dict[str, Any]:
         return {
@@ -437,8 +440,8 @@ class Stage3Run:
             tmp.write_text(json.dumps(summary, indent=1))
         return summary
 
-    def write_reports(self) -> None:
-        """CSV tables and PNG plots of everything logged so far (rewritten atomically)."""
+    def write_reports(self, plots: bool = True) -> None:
+        """CSV tables (and PNG plots) of everything logged so far, rewritten atomically."""
         from baselines.league.plots import plot_elo, plot_payoff
 
         for name in ("elo", "fitness", "evolution", "metrics"):
@@ -447,9 +450,10 @@ class Stage3Run:
         _write_csv(self.workdir / "payoff.csv",
                    [{"agent": a, **{b: round(float(m[i, j]), 4) for j, b in
                                     enumerate(self.names)}} for i, a in enumerate(self.names)])
-        if self.logs["elo"]:
+        if plots and self.logs["elo"]:
             plot_elo(self.logs["elo"], self.workdir / "elo.png")
-        plot_payoff(m, self.names, self.workdir / "payoff.png")
+        if plots:
+            plot_payoff(m, self.names, self.workdir / "payoff.png")
         if self.tb is not None:
             self.tb.flush()
 

@@ -1,0 +1,122 @@
+"""Stage 3 end to end at toy scale: the loop, its files, resume after a kill, generations."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+import torch
+
+from baselines.stage3.config import ABLATIONS, tiny
+from baselines.stage3.train import Stage3Run, load_drill_priors
+
+
+def _config(**kw):
+    base = dict(population=2, train_time_limit=0.45, eval_time_limit=0.3, eval_matches=2,
+                max_env_steps=150, minutes=30.0, eval_every_steps=60, eligible_steps=50)
+    base.update(kw)
+    return tiny(**base)
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    torch.set_num_threads(1)
+    workdir = tmp_path_factory.mktemp("s3")
+    run = Stage3Run(_config(), workdir, show_progress=False)
+    summary = run.run()
+    run.close()
+    return workdir, summary
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_tiny_run_leaves_every_table_and_plot(finished_run):
+    workdir, summary = finished_run
+    for name in ("config.json", "league.json", "summary.json", "elo.csv", "fitness.csv",
+                 "payoff.csv", "evolution.csv", "metrics.csv", "elo.png", "payoff.png"):
+        assert (workdir / name).exists(), name
+    assert summary["env_steps"] >= 150 and len(summary["top3"]) == 2
+    elo = _rows(workdir / "elo.csv")
+    assert {r["player"] for r in elo} >= {"agent_0", "agent_1", "random", "chaser"}
+    assert {r["kind"] for r in elo} == {"agent", "evaluator"}
+    assert len(_rows(workdir / "evolution.csv")) >= 1  # PBT ran at least once
+    assert (workdir / "evaluators" / "snapshot_0.safetensors").exists()
+    state = json.loads((workdir / "league.json").read_text())
+    snapshots = [n for n in state["pool"] if n.startswith("snapshot_")]
+    assert 1 <= len(snapshots) <= 2  # tiny keeps the 2 newest frozen agents
+    assert sorted(p.name for p in (workdir / "agents").iterdir()) == sorted(state["agent_files"])
+    metrics = _rows(workdir / "metrics.csv")
+    assert "return/scoring" in metrics[0] and float(metrics[-1]["steps_per_s"]) > 0
+
+
+def test_an_existing_run_is_never_overwritten_without_resume(finished_run):
+    workdir, _ = finished_run
+    with pytest.raises(FileExistsError, match="--resume"):
+        Stage3Run(_config(), workdir, show_progress=False)
+
+
+def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):
+    torch.set_num_threads(1)
+    run = Stage3Run(_config(max_env_steps=400), tmp_path, show_progress=False)
+
+    def kill(r):
+        if r.counters["rounds"] == 3:
+            raise KeyboardInterrupt  # the process dies mid-run
+
+    run.on_round = kill
+    with pytest.raises(KeyboardInterrupt):
+        run.run()
+    saved = json.loads((tmp_path / "league.json").read_text())
+    (tmp_path / "agents" / ".agent_0.9.pt.partial-x.pt").write_bytes(b"half")  # torn write
+    resumed = Stage3Run(_config(max_env_steps=400), tmp_path, resume=True, show_progress=False)
+    assert not list((tmp_path / "agents").glob(".*partial*"))
+    assert resumed.counters["matches"] == saved["counters"]["matches"] == 3
+    assert resumed.payoff.matches == 3
+    steps = resumed._call(0, "state_dict", False)["counters"]["env_steps"]
+    assert steps == run.agents[0].env_steps  # replay bookkeeping restored
+    assert len(resumed.agents[0].replay) == len(run.agents[0].replay)
+    summary = resumed.run()
+    resumed.close()
+    assert summary["env_steps"] >= 400
+    matches = [int(r["matches"]) for r in _rows(tmp_path / "metrics.csv")]
+    assert matches == list(range(1, len(matches) + 1))  # no gap, no duplicate
+
+
+def test_second_generation_regularises_toward_a_first_generation_snapshot(finished_run,
+                                                                          tmp_path):
+    workdir, _ = finished_run
+    snap = str(workdir / "evaluators" / "snapshot_0.safetensors")
+    cfg = _config(regularise_to=snap, generation=2, max_env_steps=100, eval_every_steps=10**6)
+    assert "lambda" in {s.name for s in cfg.pbt().specs} and cfg.num_priors() == 1
+    run = Stage3Run(cfg, tmp_path, show_progress=False)
+    assert len(run.agents[0].learner.priors) == 1
+    run.run()
+    run.close()
+    assert any(r.get("prior_kl") for r in _rows(tmp_path / "metrics.csv"))
+
+
+def test_ablations_choose_channels_and_priors():
+    assert [c.name for c in tiny(ablation="sparse").channels] == ["scoring", "conceding"]
+    assert "territory" in [c.name for c in tiny(ablation="coordination").channels]
+    assert not tiny(ablation="no_priors", priors=("a.safetensors",)).use_priors
+    assert tiny(priors=("a.safetensors",)).use_priors
+    assert set(ABLATIONS) == {"full", "sparse", "no_priors", "coordination"}
+    names = {s.name for s in tiny().pbt().specs}
+    assert "lambda" not in names and "alpha/closest_velocity_to_ball" in names
+    with pytest.raises(ValueError, match="unknown ablation"):
+        tiny(ablation="nope")
+
+
+def test_drill_priors_hook_fails_fast_without_stage2():
+    pytest.importorskip("torch")
+    try:
+        import baselines.stage2  # noqa: F401
+    except ImportError:
+        with pytest.raises(SystemExit, match="baselines.stage2"):
+            load_drill_priors(["follow.safetensors"])
+    else:
+        pytest.skip("baselines.stage2 is present")
