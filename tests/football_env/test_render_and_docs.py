@@ -12,11 +12,11 @@ DOCS = Path(__file__).resolve().parents[2] / "docs" / "observations.md"
 
 
 def test_rgb_array_frames_are_real_and_follow_the_state():
-    env = football_env.parallel_env(render_mode="rgb_array", render_width=160, render_height=120)
+    env = football_env.parallel_env(render_mode="rgb_array", render_width=320, render_height=180)
     try:
         env.reset(seed=0)
         first = env.render()
-        assert first.shape == (120, 160, 3) and first.dtype == np.uint8
+        assert first.shape == (180, 320, 3) and first.dtype == np.uint8
         assert first.std() > 10  # not a blank image
         state = env.match_state()
         for _ in range(15):
@@ -26,7 +26,7 @@ def test_rgb_array_frames_are_real_and_follow_the_state():
         def changed(frame):  # share of pixels that differ from the first frame
             return float((np.abs(frame.astype(int) - first.astype(int)) > 8).any(axis=2).mean())
 
-        assert changed(moved) > 0.005
+        assert changed(moved) > 0.002
         replayed = env.render_qpos(state["qpos"], env.pitch())
         assert changed(replayed) < 0.001
     finally:
@@ -49,7 +49,28 @@ def test_match_command_plays_and_reports(tmp_path, capsys):
                     "--height", "64", "--video-every", "4"])
     assert summary["steps"] == 20
     assert video.stat().st_size > 1000
-    assert "final score" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "final score" in out
+    assert "home [chaser_shooter,defender] vs away [chaser_shooter,defender]" in out
+    assert "rendering  osmesa" in out or "rendering  egl" in out  # which backend renders
+
+
+def test_match_command_says_random_humanoids_collapse(capsys):
+    main(["--walker", "humanoid", "--time-limit", "0.3", "--video", ""])
+    assert "humanoids acting at random collapse" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="BoxHead bot"):
+        main(["--walker", "humanoid", "--home", "chaser", "--time-limit", "0.3", "--video", ""])
+
+
+def test_scoreboard_overlay_and_whole_pitch_framing():
+    from football_env.render import fit_distance, overlay_scoreboard
+
+    frame = np.zeros((180, 320, 3), np.uint8)
+    drawn = overlay_scoreboard(frame, (2, 1), 75.0)
+    assert drawn[:20, :120].any() and not drawn[60:].any()  # text box top left only
+    # a longer pitch needs a more distant camera; a wider frame a closer one
+    assert fit_distance(20, 12, 45, 16 / 9) > fit_distance(15, 12, 45, 16 / 9)
+    assert fit_distance(20, 12, 45, 16 / 9) < fit_distance(20, 12, 45, 4 / 3)
 
 
 @pytest.mark.slow
