@@ -24,12 +24,10 @@ from baselines.common.files import atomic_path
 from baselines.mpo.actor import Actor
 from baselines.mpo.config import MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
-from baselines.mpo.networks import PolicyNetwork, map_obs
+from baselines.mpo.networks import PolicyNetwork
 from baselines.mpo.priors import PriorPolicy, normalised_prior_weights
 from baselines.mpo.replay import SequenceAdder, SequenceReplay
 from baselines.mpo.train import extract_rewards, updates_due
-
-SNAPSHOT_FORMAT = "humanoid-football-mpo-snapshot"
 
 
 def _stack(obs_list: Sequence[Any]) -> Any:
@@ -184,10 +182,11 @@ class LeagueAgent:
     def load(self, path: str | Path) -> None:
         self.load_state_dict(torch.load(path, weights_only=True))
 
-    def save_snapshot(self, path: str | Path, metadata: Mapping[str, Any] | None = None) -> None:
-        """A frozen copy of the policy for the evaluator pool: ``path`` (.safetensors) with
-        the policy weights and a ``.json`` beside it with the MPO config."""
-        save_policy_snapshot(self.learner.policy, self.config, path, metadata)
+    def save_snapshot(self, path: str | Path, walker: str, walker_version: str,
+                      metadata: Mapping[str, Any] | None = None) -> Path:
+        """A frozen copy of the policy for the evaluator pool (:func:`save_policy_snapshot`)."""
+        return save_policy_snapshot(self.learner.policy, self.action_space, path, walker,
+                                    walker_version, metadata)
 
 
 class AgentTeam:
@@ -251,57 +250,38 @@ class AgentTeam:
 
 
 # ---------------------------------------------------------------------- frozen snapshots
-def save_policy_snapshot(policy: PolicyNetwork, config: MPOConfig, path: str | Path,
-                         metadata: Mapping[str, Any] | None = None) -> None:
-    """Writes ``path`` (.safetensors policy weights) and ``path.with_suffix('.json')``."""
-    from safetensors.torch import save_file
+def save_policy_snapshot(policy: PolicyNetwork, action_space: gym.spaces.Box, path: str | Path,
+                         walker: str, walker_version: str,
+                         metadata: Mapping[str, Any] | None = None) -> Path:
+    """Freezes ``policy`` as an exported policy file (contract 4: ``NAME.safetensors`` +
+    ``NAME.json``, ``baselines.policy.export_policy``), loadable without torch by
+    ``baselines.policy.load_policy`` and by ``football_env.policies.resolve_policy``."""
+    from baselines.policy import export_policy
 
-    path = Path(path).with_suffix(".safetensors")
-    tensors = {k: v.detach().contiguous().clone() for k, v in policy.state_dict().items()}
-    with atomic_path(path) as tmp:
-        save_file(tensors, str(tmp))
-    meta = {"format": SNAPSHOT_FORMAT, "version": 1, "mpo_config": config.to_dict(),
-            **dict(metadata or {})}
-    with atomic_path(path.with_suffix(".json")) as tmp:
-        tmp.write_text(json.dumps(meta, indent=1))
+    return export_policy(path, policy, action_space, walker=walker,
+                         walker_version=walker_version, metadata=dict(metadata or {}))
 
 
 def load_policy_snapshot(path: str | Path, observation_space: gym.Space,
                          action_space: gym.spaces.Box) -> tuple[PolicyNetwork, dict[str, Any]]:
-    """Reads a snapshot written by :func:`save_policy_snapshot`: ``(policy, metadata)``."""
+    """An exported MPO policy file back as a torch ``PolicyNetwork`` (for the prior-KL toward
+    an earlier agent): ``(policy, metadata)``. The JSON's ``mpo_config`` rebuilds the net."""
     from safetensors.torch import load_file
 
-    path = Path(path).with_suffix(".safetensors")
-    meta = json.loads(path.with_suffix(".json").read_text())
-    if meta.get("format") != SNAPSHOT_FORMAT:
-        raise ValueError(f"{path.with_suffix('.json')} is not a {SNAPSHOT_FORMAT} file "
-                         f"(format {meta.get('format')!r})")
+    from baselines.policy import POLICY_FORMAT, policy_paths
+
+    weights, json_path = policy_paths(path)
+    if not json_path.exists():
+        raise FileNotFoundError(f"policy file {json_path} not found")
+    meta = json.loads(json_path.read_text())
+    if meta.get("format") != POLICY_FORMAT or "mpo_config" not in meta:
+        raise ValueError(f"{json_path} is not an exported MPO policy ({POLICY_FORMAT} with "
+                         f"mpo_config); got format {meta.get('format')!r}")
     config = MPOConfig.from_dict(meta["mpo_config"])
     policy = PolicyNetwork(observation_space, int(np.prod(action_space.shape)), config)
-    policy.load_state_dict(load_file(str(path)))
+    policy.load_state_dict(load_file(str(weights)))
     policy.eval()
     return policy, meta
-
-
-class SnapshotPlayer:
-    """One player driven by a frozen snapshot (deterministic mean action, own LSTM state)."""
-
-    def __init__(self, policy: PolicyNetwork, action_space: gym.spaces.Box) -> None:
-        self.policy = policy
-        self.low, self.high = action_space.low, action_space.high
-        self.reset()
-
-    def reset(self) -> None:
-        self.state = self.policy.initial_state(1)
-
-    @torch.no_grad()
-    def __call__(self, observation: Any) -> np.ndarray:
-        from baselines.mpo.networks import obs_to_torch
-
-        obs = map_obs(obs_to_torch(_stack([observation])), lambda x: x.unsqueeze(0))
-        mean, _, self.state = self.policy(obs, self.state)
-        a = np.clip(mean[0, 0].numpy(), -1.0, 1.0)
-        return self.low + 0.5 * (a + 1.0) * (self.high - self.low)
 
 
 class PolicyPrior:

@@ -136,6 +136,7 @@ class Stage3Run:
         agent0 = probe.possible_agents[0]
         self.observation_space = probe.observation_space(agent0)
         self.action_space = probe.action_space(agent0)
+        self.walker_version = str(getattr(probe, "walker_version", "2020"))
         probe.close()
         self.mpo = mpo_config(config, self.observation_space)
         self.pbt = config.pbt()
@@ -357,14 +358,16 @@ class Stage3Run:
         c = self.counters
         k = self.names.index(name)
         spec = self._call(k, "policy_spec")
+        config = MPOConfig.from_dict(spec["config"])
         policy = PolicyNetwork(self.observation_space, int(np.prod(self.action_space.shape)),
-                               MPOConfig.from_dict(spec["config"]))
+                               config)
         policy.load_state_dict(spec["weights"])
         snap = f"snapshot_{c['snapshots']}"
         rel = f"evaluators/{snap}.safetensors"
-        save_policy_snapshot(policy, MPOConfig.from_dict(spec["config"]), self.workdir / rel,
+        save_policy_snapshot(policy, self.action_space, self.workdir / rel, self.config.walker,
+                             self.walker_version,
                              {"agent": name, "env_steps": c["env_steps"],
-                              "walker": self.config.walker, "team_size": self.config.team_size})
+                              "team_size": self.config.team_size})
         self.pool[snap] = rel
         self.elo.set(snap, self.elo.rating(name))
         c["snapshots"] += 1

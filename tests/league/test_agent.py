@@ -6,12 +6,7 @@ import numpy as np
 import torch
 
 import football_env
-from baselines.league.agent import (
-    LeagueAgent,
-    PolicyPrior,
-    SnapshotPlayer,
-    load_policy_snapshot,
-)
+from baselines.league.agent import LeagueAgent, PolicyPrior, load_policy_snapshot
 from baselines.league.evaluators import evaluator_team
 from baselines.league.match import play_match
 from baselines.mpo.football import FOOTBALL_CHANNELS, football_observation_spec
@@ -90,21 +85,24 @@ def test_checkpoint_round_trip_with_weights_only_load(tmp_path):
     assert not list(tmp_path.glob(".*partial*"))
 
 
-def test_snapshot_acts_like_the_agents_mean_policy_and_serves_as_evaluator_and_prior(tmp_path):
+def test_snapshot_is_an_exported_policy_that_acts_like_the_agent_and_serves_as_prior(tmp_path):
+    from baselines.policy import load_policy
+
     env, agent = _setup()
-    agent.save_snapshot(tmp_path / "snap.safetensors", {"walker": "boxhead"})
-    policy, meta = load_policy_snapshot(tmp_path / "snap.json", env.observation_space("home_0"),
-                                        env.action_space("home_0"))
-    assert meta["walker"] == "boxhead"
+    agent.save_snapshot(tmp_path / "snap.safetensors", "boxhead", env.walker_version,
+                        {"agent": "a0"})
+    numpy_policy = load_policy(tmp_path / "snap.json")  # contract 4, NumPy only
+    assert numpy_policy.metadata["agent"] == "a0"
     obs, _ = env.reset(seed=0)
-    player = SnapshotPlayer(policy, env.action_space("home_0"))
     team = agent.team(record=False, deterministic=True)
     team.reset(["home_0"])
-    np.testing.assert_allclose(player(obs["home_0"]), team({"home_0": obs["home_0"]})["home_0"],
-                               atol=1e-6)
+    np.testing.assert_allclose(numpy_policy(obs["home_0"]),
+                               team({"home_0": obs["home_0"]})["home_0"], atol=1e-5)
     out = play_match(env, evaluator_team(str(tmp_path / "snap.safetensors"), env),
                      evaluator_team("random", env), seed=0)
     assert out.steps > 0
+    policy, meta = load_policy_snapshot(tmp_path / "snap.json", env.observation_space("home_0"),
+                                        env.action_space("home_0"))
     prior = PolicyPrior(policy)
     seq = {k: torch.as_tensor(v, dtype=torch.float32)[None, None] for k, v in
            obs["home_0"].items()}
