@@ -5,14 +5,31 @@ graded skill: ``random`` (the paper's weakest evaluator), the scripted BoxHead b
 ``football_env.bots`` (``chaser``, ``chaser_shooter``, ``defender``) and frozen snapshots of
 earlier agents, exported policy files (contract 4). Each evaluator is registered in the pool
 by name with a *spec*: a name or file that ``football_env.policies.resolve_policy`` loads
-(files act in NumPy, without torch).
+(files act in NumPy, without torch). In the NPMP latent action space (humanoid Stage 3)
+``random`` draws latents from N(0, I) (:class:`GaussianLatentRandom`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from baselines.league.match import CallableTeam
+
+
+class GaussianLatentRandom:
+    """``random`` in an unbounded (NPMP latent) action space: ``z ~ N(0, I)``, the marginal of
+    the NPMP's AR(1) prior, so the decoder produces random human-like movement."""
+
+    def __init__(self, size: int, seed: int) -> None:
+        self.size, self.rng = size, np.random.default_rng(seed)
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        return self.rng.standard_normal(self.size).astype(np.float32)
+
+    def reset(self) -> None:
+        """No episode state."""
 
 
 def available_evaluators(walker: str) -> list[str]:
@@ -33,7 +50,12 @@ def evaluator_team(spec: str, env: Any, seed: int = 0) -> CallableTeam:
     from football_env.policies import resolve_policy
 
     agent = env.possible_agents[0]
-    resolve_policy(spec, env, agent, seed=seed)  # fail here, naming the spec, if it is wrong
+    space = env.action_space(agent)
     clones = iter(range(1, 1 << 30))
+    if spec == "random" and not np.all(np.isfinite(space.low) & np.isfinite(space.high)):
+        size = int(np.prod(space.shape))
+        return CallableTeam(lambda: GaussianLatentRandom(size, seed * 101 + next(clones)),
+                            name=spec)
+    resolve_policy(spec, env, agent, seed=seed)  # fail here, naming the spec, if it is wrong
     return CallableTeam(lambda: resolve_policy(spec, env, agent, seed=seed * 101 + next(clones)),
                         name=spec)
