@@ -19,7 +19,8 @@ Files in the workdir (all written atomically; resumable with ``resume=True``):
 states, logs), ``agents/agent_<i>.<n>.pt`` (networks, optimisers, replay: weights-only torch
 files), ``evaluators/snapshot_<k>.safetensors|json``, and the reports ``elo.csv``,
 ``fitness.csv``, ``payoff.csv``, ``evolution.csv``, ``metrics.csv``, ``summary.json``,
-``elo.png``, ``payoff.png`` (and TensorBoard events under ``tb/`` if tensorboard is installed).
+``elo.png``, ``payoff.png``, ``best_agent.safetensors|json`` (the top agent by Elo as an
+exported policy file) (and TensorBoard events under ``tb/`` if tensorboard is installed).
 
 What a kill loses: the round in flight (its matches and updates) and everything since the last
 checkpoint (``checkpoint_every_matches``, default every round). Ray actors' own torch RNG
@@ -240,7 +241,13 @@ class Stage3Run:
         if c["last_eval_steps"] != c["env_steps"]:
             self.evaluate()
         self.checkpoint(plots=True)
+        self.export_best()
         return self.summary()
+
+    def export_best(self) -> Path:
+        """The top agent by Elo as ``best_agent.safetensors|json`` (contract 4 policy file)."""
+        name = top_k(self.elo.ratings, self.names, 1)[0][0]
+        return self._freeze(name, "best_agent.safetensors")
 
     def play_round(self) -> None:
         c, cfg = self.counters, self.config
@@ -351,23 +358,28 @@ class Stage3Run:
         if cfg.snapshot_every_evals and c["evaluations"] % cfg.snapshot_every_evals == 0:
             self._snapshot(best[0][0])
 
-    def _snapshot(self, name: str) -> None:
-        """Freezes agent ``name`` into the evaluator pool (keeping ``max_snapshots``)."""
+    def _freeze(self, name: str, rel: str) -> Path:
+        """Exports agent ``name``'s current policy to ``workdir / rel``."""
         from baselines.league.agent import save_policy_snapshot
 
         c = self.counters
-        k = self.names.index(name)
-        spec = self._call(k, "policy_spec")
+        spec = self._call(self.names.index(name), "policy_spec")
         config = MPOConfig.from_dict(spec["config"])
         policy = PolicyNetwork(self.observation_space, int(np.prod(self.action_space.shape)),
                                config)
         policy.load_state_dict(spec["weights"])
+        return save_policy_snapshot(policy, self.action_space, self.workdir / rel,
+                                    self.config.walker, self.walker_version,
+                                    {"agent": name, "env_steps": c["env_steps"],
+                                     "team_size": self.config.team_size,
+                                     "elo": round(self.elo.rating(name), 1)})
+
+    def _snapshot(self, name: str) -> None:
+        """Freezes agent ``name`` into the evaluator pool (keeping ``max_snapshots``)."""
+        c = self.counters
         snap = f"snapshot_{c['snapshots']}"
         rel = f"evaluators/{snap}.safetensors"
-        save_policy_snapshot(policy, self.action_space, self.workdir / rel, self.config.walker,
-                             self.walker_version,
-                             {"agent": name, "env_steps": c["env_steps"],
-                              "team_size": self.config.team_size})
+        self._freeze(name, rel)
         self.pool[snap] = rel
         self.elo.set(snap, self.elo.rating(name))
         c["snapshots"] += 1

@@ -40,6 +40,7 @@ def test_a_tiny_run_leaves_every_table_and_plot(finished_run):
                  "payoff.csv", "evolution.csv", "metrics.csv", "elo.png", "payoff.png"):
         assert (workdir / name).exists(), name
     assert summary["env_steps"] >= 150 and len(summary["top3"]) == 2
+    assert (workdir / "best_agent.json").exists()
     elo = _rows(workdir / "elo.csv")
     assert {r["player"] for r in elo} >= {"agent_0", "agent_1", "random", "chaser"}
     assert {r["kind"] for r in elo} == {"agent", "evaluator"}
