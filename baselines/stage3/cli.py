@@ -40,6 +40,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-matches", type=int, default=None,
                    help="evaluation matches per agent per round (paper: 64)")
     p.add_argument("--eval-every", type=int, default=None, help="env steps between Elo rounds")
+    p.add_argument("--train-seconds", type=float, default=None,
+                   help="training match length in seconds (paper: 45)")
+    p.add_argument("--eval-seconds", type=float, default=None,
+                   help="evaluation match length in seconds (paper: 90)")
     p.add_argument("--evaluators", nargs="*", default=None,
                    help="evaluator names or snapshot files (default: random + scripted bots)")
     p.add_argument("--decoder", default=None,
@@ -63,6 +67,7 @@ def config_from_args(args: argparse.Namespace) -> Any:
         "walker": args.walker, "team_size": args.team_size, "population": args.population,
         "minutes": args.minutes, "max_env_steps": args.max_env_steps, "ablation": args.ablation,
         "eval_matches": args.eval_matches, "eval_every_steps": args.eval_every,
+        "train_time_limit": args.train_seconds, "eval_time_limit": args.eval_seconds,
         "evaluators": tuple(args.evaluators) if args.evaluators is not None else None,
         "decoder": args.decoder, "priors": tuple(args.priors) if args.priors else None,
         "regularise_to": args.regularise_to, "generation": args.generation, "seed": args.seed,

@@ -121,3 +121,13 @@ def test_drill_priors_hook_fails_fast_without_stage2():
             load_drill_priors(["follow.safetensors"])
     else:
         pytest.skip("baselines.stage2 is present")
+
+
+def test_cli_flags_override_the_preset():
+    from baselines.stage3.cli import build_parser, config_from_args
+
+    args = build_parser().parse_args(["--workdir", "x", "--tiny", "--population", "5",
+                                      "--eval-seconds", "2", "--ablation", "sparse"])
+    cfg = config_from_args(args)
+    assert (cfg.population, cfg.eval_time_limit, cfg.ablation) == (5, 2.0, "sparse")
+    assert cfg.train_time_limit == tiny().train_time_limit
