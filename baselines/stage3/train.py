@@ -47,7 +47,7 @@ from baselines.league.elo import EloTable, top_k
 from baselines.league.evaluators import available_evaluators, is_snapshot
 from baselines.league.match import sample_pair
 from baselines.league.payoff import PayoffTable
-from baselines.league.pbt import evolve, sample_hyperparameters
+from baselines.league.pbt import eligible, evolve, sample_hyperparameters
 from baselines.league.worker import MatchWorker, make_backend
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.football import football_observation_spec
@@ -287,7 +287,7 @@ class Stage3Run:
             for key, value in row.items():
                 if key != "env_steps":
                     self.tb.add_scalar(key, value, c["env_steps"])
-        if self.pbt.eligible_steps <= c["steps_since_evolution"]:
+        if eligible(c["steps_since_evolution"], self.pbt):
             self.evolve()
         evaluated = c["env_steps"] - max(c["last_eval_steps"], 0) >= cfg.eval_every_steps
         if evaluated:
