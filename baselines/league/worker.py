@@ -142,9 +142,7 @@ class RayBackend:
         return self.ray.get([getattr(o, m).remote(*a) for o, m, a in calls])
 
     def is_failure(self, error: BaseException) -> bool:
-        exc = self.ray.exceptions
-        return isinstance(error, (exc.RayActorError, exc.ActorDiedError)
-                          if hasattr(exc, "ActorDiedError") else exc.RayActorError)
+        return isinstance(error, self.ray.exceptions.RayActorError)  # incl. ActorDiedError
 
     def shutdown(self) -> None:
         self.ray.shutdown()
