@@ -14,6 +14,7 @@ def make_drill_decoder(folder: Path, env_id: str = "HumanoidFollow-v0", latent_s
     proprioception layout, walker version and control timestep are the drill's."""
     import torch
 
+    import drills  # noqa: F401  (registers the drill ids)
     from baselines.npmp.export import decoder_metadata, save_decoder
     from baselines.npmp.model import NPMP
 

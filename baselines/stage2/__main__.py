@@ -1,0 +1,3 @@
+from baselines.stage2.cli import main
+
+main()

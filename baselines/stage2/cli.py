@@ -1,0 +1,82 @@
+"""Command line: ``python -m baselines.stage2 --workdir DIR --decoder PATH [--tiny]``.
+
+Trains a population of MPO drill experts per drill through the Stage 1 decoder, picks the
+best by fitness and distils it into ``DIR/priors/<drill>.safetensors`` (+ ``.json``).
+``--walker boxhead`` trains on BoxHead's raw actions (no decoder). Rerunning the same command
+resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+
+from baselines.stage2.config import DRILL_IDS, PRESETS
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m baselines.stage2",
+                                description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--workdir", type=Path, required=True,
+                   help="output folder (populations, experts, priors/); reruns resume")
+    p.add_argument("--decoder", type=Path, default=None,
+                   help="Stage 1 decoder.safetensors (required for the humanoid)")
+    p.add_argument("--walker", choices=("humanoid", "boxhead"), default="humanoid",
+                   help="boxhead: raw actions, no decoder")
+    p.add_argument("--tiny", action="store_true",
+                   help="smoke configuration: 2 members, 2 short rounds, tiny networks")
+    p.add_argument("--drills", nargs="+", choices=sorted(DRILL_IDS), default=None,
+                   help="drills to run (default: all four)")
+    p.add_argument("--population", type=int, default=None, help="members per drill")
+    p.add_argument("--rounds", type=int, default=None, help="PBT rounds per drill")
+    p.add_argument("--steps-per-round", type=int, default=None,
+                   help="env steps each member trains per round")
+    p.add_argument("--eval-episodes", type=int, default=None,
+                   help="episodes per fitness evaluation")
+    p.add_argument("--no-evolve", action="store_true",
+                   help="independent members (no inheritance / mutation)")
+    p.add_argument("--distill-steps", type=int, default=None,
+                   help="gradient steps per distillation seed")
+    p.add_argument("--distill-episodes", type=int, default=None,
+                   help="expert episodes collected for distillation")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> dict:
+    args = build_parser().parse_args(argv)
+    cfg = PRESETS["tiny" if args.tiny else "default"](walker=args.walker, seed=args.seed)
+    if args.drills:
+        cfg.drills = tuple(args.drills)
+    pop = cfg.population
+    for name, value in (("size", args.population), ("rounds", args.rounds),
+                        ("steps_per_round", args.steps_per_round),
+                        ("eval_episodes", args.eval_episodes)):
+        if value is not None:
+            pop = replace(pop, **{name: value})
+    if args.no_evolve:
+        pop = replace(pop, evolve=False)
+    cfg.population = pop
+    if args.distill_steps is not None:
+        cfg.distill = replace(cfg.distill, steps=args.distill_steps)
+    if args.distill_episodes is not None:
+        cfg.distill = replace(cfg.distill, episodes=args.distill_episodes)
+    from baselines.common.extras import require
+
+    require("torch", "to train Stage 2 drill experts")
+    from baselines.stage2.run import run_stage2
+
+    try:
+        summary = run_stage2(cfg, args.workdir, args.decoder, show_progress=not args.no_progress)
+    except (ValueError, FileNotFoundError) as error:
+        raise SystemExit(f"stage2: {error}") from error
+    for d in summary["drills"]:
+        print(f"{d['drill']:15s} best fitness {d['expert_fitness']:.3f}  prior KL "
+              f"{d['distillation_loss']:.4f}  -> {d['prior']}")
+    print(json.dumps({"summary": str(args.workdir / "stage2.json")}))
+    return summary
