@@ -9,8 +9,9 @@ Stages and where they write (each stage resumes or skips what it already finishe
 
 1. ``DIR/stage1``: ``python -m baselines.stage1 all`` (mocap -> experts -> NPMP decoder
    ``DIR/stage1/npmp/decoder.safetensors``).
-2. ``DIR/priors/<drill>.safetensors``: ``baselines.stage2`` (drill experts by PBT in the
-   decoder's latent space, distilled into drill priors).
+2. ``DIR/priors/<drill>.safetensors``: ``python -m baselines.stage2 --workdir DIR`` (drill
+   experts by PBT in the decoder's latent space, distilled into drill priors; its own
+   bookkeeping also lives in ``DIR``).
 3. ``DIR/stage3``: ``baselines.stage3`` on the humanoid in the latent space, regularised
    toward the four drill priors: ``elo.csv``, ``fitness.csv``, ``payoff.csv``,
    ``elo.png``, ``payoff.png``, ``summary.json``.
@@ -50,7 +51,8 @@ def run_stage1(workdir: Path, tiny: bool, preset: str) -> Path:
 
 
 def run_stage2(workdir: Path, decoder: Path, tiny: bool, preset: str) -> list[Path]:
-    """Hook into helper "policy"'s Stage 2; fails fast when this checkout lacks it."""
+    """``python -m baselines.stage2 --workdir DIR --decoder DECODER [--tiny]``: writes
+    ``DIR/priors/<drill>.safetensors``; fails fast when Stage 2 is not installed."""
     priors = prior_paths(workdir)
     if all(p.exists() for p in priors):
         print(f"stage 2: {len(priors)} priors exist, skipped")
@@ -60,12 +62,11 @@ def run_stage2(workdir: Path, decoder: Path, tiny: bool, preset: str) -> list[Pa
     except ImportError as error:
         raise SystemExit(
             "stage 2 is not available: baselines.stage2.cli.main is missing from this "
-            f"checkout ({error}). Expected call: `python -m baselines.stage2 all --decoder "
-            "DECODER --workdir DIR/stage2 --priors-dir DIR/priors [--tiny]` writing "
-            f"{', '.join(p.name for p in priors)}") from error
-    args = ["all", "--decoder", str(decoder), "--workdir", str(workdir / "stage2"),
-            "--priors-dir", str(workdir / "priors")]
-    args += ["--tiny"] if tiny else ["--preset", preset]
+            f"checkout ({error}); it should write {', '.join(p.name for p in priors)} "
+            "under DIR/priors") from error
+    args = ["--workdir", str(workdir), "--decoder", str(decoder), "--no-progress"]
+    if tiny:
+        args.append("--tiny")
     stage2(args)
     missing = [str(p) for p in priors if not p.exists()]
     if missing:

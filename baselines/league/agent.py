@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from baselines.common.files import atomic_path
-from baselines.mpo.actor import Actor
+from baselines.mpo.actor import Actor, is_bounded
 from baselines.mpo.config import MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
 from baselines.mpo.networks import PolicyNetwork
@@ -278,8 +278,11 @@ def load_policy_snapshot(path: str | Path, observation_space: gym.Space,
         raise ValueError(f"{json_path} is not an exported MPO policy ({POLICY_FORMAT} with "
                          f"mpo_config); got format {meta.get('format')!r}")
     config = MPOConfig.from_dict(meta["mpo_config"])
-    policy = PolicyNetwork(observation_space, int(np.prod(action_space.shape)), config)
+    policy = PolicyNetwork(observation_space, int(np.prod(action_space.shape)), config,
+                           bounded=is_bounded(action_space))
     policy.load_state_dict(load_file(str(weights)))
+    if "std_scale" in meta.get("architecture", {}):
+        policy._std_scale = float(meta["architecture"]["std_scale"])
     policy.eval()
     return policy, meta
 

@@ -49,6 +49,7 @@ from baselines.league.match import sample_pair
 from baselines.league.payoff import PayoffTable
 from baselines.league.pbt import eligible, evolve, sample_hyperparameters
 from baselines.league.worker import MatchWorker, make_backend
+from baselines.mpo.actor import is_bounded
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.football import football_observation_spec
 from baselines.mpo.networks import PolicyNetwork
@@ -71,18 +72,17 @@ def make_env(config: dict[str, Any], evaluation: bool = False) -> Any:
     return env
 
 
-def load_drill_priors(paths: Sequence[str]) -> list[Any]:
-    """Drill priors written by Stage 2, as ``baselines.mpo.priors.PriorPolicy`` callables.
-
-    Hook into helper "policy"'s ``baselines.stage2.load_prior(path)``; fails fast with a
-    clear message when that module is not part of this checkout."""
+def load_drill_priors(paths: Sequence[str], decoder: str | None = None) -> list[Any]:
+    """Drill priors written by Stage 2 (``baselines.stage2.load_prior``, which checks that
+    each was distilled through ``decoder``), as ``baselines.mpo.priors.PriorPolicy``
+    callables; fails fast with a clear message when Stage 2 is not installed."""
     try:
         from baselines.stage2 import load_prior
     except ImportError as error:
         raise SystemExit(
             "drill priors need baselines.stage2.load_prior (Stage 2), which this checkout "
             f"does not have ({error}); run Stage 3 without --priors (e.g. BoxHead)") from error
-    return [load_prior(p) for p in paths]
+    return [load_prior(p, decoder) for p in paths]
 
 
 def mpo_config(config: Stage3Config, observation_space: Any) -> MPOConfig:
@@ -169,7 +169,7 @@ class Stage3Run:
     # ------------------------------------------------------------------ construction
     def _priors(self) -> list[Any]:
         cfg = self.config
-        priors = load_drill_priors(cfg.priors) if cfg.use_priors else []
+        priors = load_drill_priors(cfg.priors, cfg.decoder) if cfg.use_priors else []
         if cfg.regularise_to:
             policy, _ = load_policy_snapshot(cfg.regularise_to, self.observation_space,
                                              self.action_space)
@@ -366,7 +366,7 @@ class Stage3Run:
         spec = self._call(self.names.index(name), "policy_spec")
         config = MPOConfig.from_dict(spec["config"])
         policy = PolicyNetwork(self.observation_space, int(np.prod(self.action_space.shape)),
-                               config)
+                               config, bounded=is_bounded(self.action_space))
         policy.load_state_dict(spec["weights"])
         return save_policy_snapshot(policy, self.action_space, self.workdir / rel,
                                     self.config.walker, self.walker_version,
