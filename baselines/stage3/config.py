@@ -41,6 +41,7 @@ class Stage3Config:
 
     # --- Population and budget.
     walker: str = "boxhead"
+    walker_version: str | None = None  # None: the env's default (the decoder's with --decoder)
     team_size: int = 1
     population: int = 4
     minutes: float = 90.0  # wall-clock budget, summed over resumed runs
@@ -104,8 +105,12 @@ class Stage3Config:
                          mutation_rate=self.mutation_rate)
 
     def env_kwargs(self, evaluation: bool = False) -> dict[str, Any]:
-        return {"team_size": self.team_size, "walker": self.walker,
-                "time_limit": self.eval_time_limit if evaluation else self.train_time_limit}
+        kw: dict[str, Any] = {"team_size": self.team_size, "walker": self.walker,
+                              "time_limit": self.eval_time_limit if evaluation
+                              else self.train_time_limit}
+        if self.walker_version is not None:
+            kw["walker_version"] = self.walker_version
+        return kw
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

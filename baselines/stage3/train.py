@@ -64,12 +64,15 @@ def make_env(config: dict[str, Any], evaluation: bool = False) -> Any:
     import football_env
 
     cfg = Stage3Config.from_dict(config)
-    env = football_env.parallel_env(**cfg.env_kwargs(evaluation))
-    if cfg.decoder:
-        from wrappers import NPMPLatentActionParallel
+    kwargs = cfg.env_kwargs(evaluation)
+    if not cfg.decoder:
+        return football_env.parallel_env(**kwargs)
+    from wrappers import NPMPDecoder, NPMPLatentActionParallel
 
-        env = NPMPLatentActionParallel(env, cfg.decoder)
-    return env
+    decoder = NPMPDecoder.load(cfg.decoder)
+    # The body the decoder was trained on, unless the config names one (then it must match).
+    kwargs.setdefault("walker_version", str(decoder.metadata["walker_version"]))
+    return NPMPLatentActionParallel(football_env.parallel_env(**kwargs), decoder)
 
 
 def load_drill_priors(paths: Sequence[str], decoder: str | None = None) -> list[Any]:
