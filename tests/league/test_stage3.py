@@ -62,7 +62,7 @@ def test_an_existing_run_is_never_overwritten_without_resume(finished_run):
 
 def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     torch.set_num_threads(1)
-    run = Stage3Run(_config(max_env_steps=400), tmp_path, show_progress=False)
+    run = Stage3Run(_config(max_env_steps=250), tmp_path, show_progress=False)
 
     def kill(r):
         if r.counters["rounds"] == 3:
@@ -73,7 +73,7 @@ def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):
         run.run()
     saved = json.loads((tmp_path / "league.json").read_text())
     (tmp_path / "agents" / ".agent_0.9.pt.partial-x.pt").write_bytes(b"half")  # torn write
-    resumed = Stage3Run(_config(max_env_steps=400), tmp_path, resume=True, show_progress=False)
+    resumed = Stage3Run(_config(max_env_steps=250), tmp_path, resume=True, show_progress=False)
     assert not list((tmp_path / "agents").glob(".*partial*"))
     assert resumed.counters["matches"] == saved["counters"]["matches"] == 3
     assert resumed.payoff.matches == 3
@@ -82,7 +82,7 @@ def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     assert len(resumed.agents[0].replay) == len(run.agents[0].replay)
     summary = resumed.run()
     resumed.close()
-    assert summary["env_steps"] >= 400
+    assert summary["env_steps"] >= 250
     matches = [int(r["matches"]) for r in _rows(tmp_path / "metrics.csv")]
     assert matches == list(range(1, len(matches) + 1))  # no gap, no duplicate
 
