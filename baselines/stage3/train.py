@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import importlib.util
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -459,9 +460,16 @@ class Stage3Run:
         return summary
 
     def write_reports(self, plots: bool = True) -> None:
-        """CSV tables (and PNG plots) of everything logged so far, rewritten atomically."""
+        """CSV tables (and PNG plots, when matplotlib is installed) of everything logged so
+        far, rewritten atomically."""
         from baselines.league.plots import plot_elo, plot_payoff
 
+        if plots and importlib.util.find_spec("matplotlib") is None:
+            if not getattr(self, "_warned_plots", False):
+                print('stage3: no PNG plots without matplotlib (pip install '
+                      '"humanoid-football[analysis]"); the CSV tables are written', flush=True)
+                self._warned_plots = True
+            plots = False
         for name in ("elo", "fitness", "evolution", "metrics"):
             _write_csv(self.workdir / f"{name}.csv", self.logs[name])
         m = self.payoff.payoff()
