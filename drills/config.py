@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 
 from football_env import constants, validation
 from football_env.scene import half_size_from_area
+from football_env.walkers import WALKER_KINDS
 
 #: Default arena half extents (m) of every drill: the football pitch of median area,
 #: 225 m^2 per player for four players (the middle of the paper's [100, 350] m^2 range).
@@ -66,7 +67,7 @@ class DrillConfig:
         validation.check_time_limit(self.time_limit, control)
         validation.check_number("field_margin", self.field_margin, "metres", strict=False)
         validation.check_pitch_half_size(self.pitch_half_size)
-        validation.check_choice("walker", self.walker, ("humanoid",))
+        validation.check_choice("walker", self.walker, WALKER_KINDS)
         validation.check_choice("walker_version", self.walker_version, ("2019", "2020"))
         validation.check_int("render_width", self.render_width, 1, validation.MAX_RENDER_SIZE)
         validation.check_int("render_height", self.render_height, 1,

@@ -12,6 +12,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from baselines.league.pbt import HyperSpec, PBTConfig
 from baselines.mpo.config import MPOConfig
 
 #: Short drill names (file stems) -> registered Gymnasium ids.
@@ -23,23 +24,29 @@ DRILL_IDS = {
 }
 
 
+def drill_pbt_config() -> PBTConfig:
+    """theta^h of a drill expert: its policy and critic learning rates (``baselines.league``
+    PBT: log-uniform initial values, crossover, multiplicative mutation within bounds)."""
+    return PBTConfig(specs=(HyperSpec("policy_lr", 1e-4, 1e-3, 1e-5, 1e-2),
+                            HyperSpec("critic_lr", 1e-4, 1e-3, 1e-5, 1e-2)))
+
+
 @dataclass
 class PopulationConfig:
-    """The per-drill population (a minimal PBT; paper Algorithm 1 in the drill setting).
+    """The per-drill population (paper Algorithm 1 in the drill setting, Sec. 3.3).
 
-    Every member trains ``steps_per_round`` env steps per round, is scored by its fitness
-    (mean over ``eval_episodes`` of the episode's summed ``info["fitness"]``, deterministic
-    policy; Section 3.3 "Fitness Measure"), then the member of lowest fitness inherits the
-    parameters of a parent drawn uniformly from the others that beat it, with the parent's
-    learning rates each multiplied by a factor drawn from ``mutation_factors``.
+    Every member trains ``steps_per_round`` env steps per round (one *Eligible* period), is
+    scored by its fitness (mean over ``eval_episodes`` of the episode's summed
+    ``info["fitness"]``, deterministic policy; Section 3.3 "Fitness Measure"), then one
+    evolution step of ``baselines.league.pbt.evolve``: the least fit member inherits a
+    uniformly drawn other member's networks and ``Mutate(Crossover(theta_h))``.
     """
 
     size: int = 4
     rounds: int = 10
     steps_per_round: int = 5_000
     eval_episodes: int = 5
-    lr_range: tuple[float, float] = (1e-4, 1e-3)  # Log-uniform initial policy / critic lr.
-    mutation_factors: tuple[float, ...] = (0.8, 1.25)
+    pbt: PBTConfig = field(default_factory=drill_pbt_config)
     evolve: bool = True  # False: independent seeds, best picked at the end.
 
 

@@ -1,10 +1,11 @@
-"""A minimal drill population: MPO experts with fitness-based selection (paper Sec. 3.1, 3.3).
+"""A drill population: MPO experts evolved by PBT on their fitness (paper Sec. 3.1, 3.3).
 
-This is the single-drill special case of the league's PBT loop kept deliberately small:
-members train in rounds, fitness is the drill's episodic ``info["fitness"]`` sum, and after
-each round the least fit member inherits a fitter member's parameters with mutated learning
-rates. State (round, fitness history, hyper-parameters) lives in ``population.json`` and
-every member's MPO checkpoint in ``member_<i>/``, so a killed run resumes at the last
+The single-drill case of Algorithm 1 with the league's PBT functions
+(``baselines.league.pbt``): members train in rounds, fitness is the drill's episodic
+``info["fitness"]`` sum, and after each round ``evolve`` picks the least fit member as the
+child, which inherits a parent's networks and the crossed-over, mutated learning rates.
+State (round, fitness history, hyper-parameters) lives in ``population.json`` and every
+member's MPO checkpoint in ``member_<i>/``, so a killed run resumes at the last
 finished member-round (at most one member's round of training is lost).
 """
 
@@ -20,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 
 from baselines.common.files import atomic_path
+from baselines.league.pbt import evolve, sample_hyperparameters
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.train import Trainer
 from baselines.stage2.config import PopulationConfig
@@ -51,18 +53,6 @@ def _set_lrs(trainer: Trainer, policy_lr: float, critic_lr: float) -> None:
         group["lr"] = critic_lr
 
 
-def select_and_mutate(fitness: list[float], rng: np.random.Generator,
-                      factors: tuple[float, ...]) -> tuple[int, int, tuple[float, float]] | None:
-    """(child, parent, (policy, critic) lr factors): child = least fit, parent uniform among
-    members strictly fitter than it; None when nobody is fitter."""
-    child = int(np.argmin(fitness))
-    fitter = [i for i, f in enumerate(fitness) if f > fitness[child]]
-    if not fitter:
-        return None
-    parent = int(rng.choice(fitter))
-    return child, parent, (float(rng.choice(factors)), float(rng.choice(factors)))
-
-
 class Population:
     """``config.size`` MPO experts on one drill, trained in rounds, resumable from ``folder``."""
 
@@ -73,15 +63,12 @@ class Population:
         self.log = log or (lambda message: None)
         self.state_path = self.folder / STATE_NAME
         rng = np.random.default_rng(seed)
-        low, high = np.log(config.lr_range[0]), np.log(config.lr_range[1])
         if self.state_path.exists():
             self.state = json.loads(self.state_path.read_text())
         else:
             self.state = {
                 "round": 0,
-                "hypers": [{"policy_lr": float(np.exp(rng.uniform(low, high))),
-                            "critic_lr": float(np.exp(rng.uniform(low, high)))}
-                           for _ in range(config.size)],
+                "hypers": [sample_hyperparameters(config.pbt, rng) for _ in range(config.size)],
                 "fitness": [[] for _ in range(config.size)],
                 "events": [],
                 "rng": rng.bit_generator.state,
@@ -125,21 +112,19 @@ class Population:
                 self._save()
             fitness.append(self.state["fitness"][i][r])
         if self.config.evolve and len(self.members) > 1:
-            choice = select_and_mutate(fitness, self.rng, self.config.mutation_factors)
-            if choice is not None:
-                self._inherit(*choice)
+            self._inherit(*evolve(fitness, self.state["hypers"], self.config.pbt, self.rng))
         self.state["round"] = r + 1
         self._save()
         self.log(f"round {r + 1}/{self.config.rounds}: fitness "
                  + " ".join(f"{f:.3f}" for f in fitness))
         return fitness
 
-    def _inherit(self, child: int, parent: int, factors: tuple[float, float]) -> None:
+    def _inherit(self, child: int, parent: int, theta: dict[str, float]) -> None:
+        """(theta_child, theta^Q_child) <- the parent's; theta^h_child <- ``theta``."""
         c, p = self.members[child], self.members[parent]
         c.learner.load_state_dict(p.learner.state_dict())
         c.actor.load_policy(c.learner.policy_state_dict())
-        hp = self.state["hypers"][parent]
-        h = {"policy_lr": hp["policy_lr"] * factors[0], "critic_lr": hp["critic_lr"] * factors[1]}
+        h = {"policy_lr": float(theta["policy_lr"]), "critic_lr": float(theta["critic_lr"])}
         self.state["hypers"][child] = h
         _set_lrs(c, h["policy_lr"], h["critic_lr"])
         if c.checkpoint_path is not None:

@@ -13,7 +13,6 @@ torch = pytest.importorskip("torch")
 from baselines.mpo import Learner, MPOConfig  # noqa: E402
 from baselines.stage2 import DRILL_IDS, load_prior, prior_path  # noqa: E402
 from baselines.stage2.cli import main  # noqa: E402
-from baselines.stage2.population import select_and_mutate  # noqa: E402
 from tests.npmp_helpers import make_drill_decoder  # noqa: E402
 
 
@@ -45,6 +44,13 @@ def test_tiny_writes_four_priors_with_metadata(tiny_run) -> None:
         assert (workdir / drill / "expert.safetensors").exists()
         population = json.loads((workdir / drill / "population.json").read_text())
         assert population["round"] == 2 and all(len(f) == 2 for f in population["fitness"])
+        # One PBT evolution per round: the least fit member inherits from the other.
+        assert len(population["events"]) == 2
+        for event in population["events"]:
+            r = event["round"]
+            fit = [f[r] for f in population["fitness"]]
+            assert event["child"] == int(np.argmin(fit)) and event["parent"] != event["child"]
+            assert population["hypers"][event["child"]]["policy_lr"] > 0
     assert json.loads((workdir / "stage2.json").read_text())["decoder_sha256"]
 
 
@@ -99,14 +105,6 @@ def test_numpy_and_torch_priors_agree(tiny_run) -> None:
     dist, _ = numpy_prior.distribution(obs, ())
     np.testing.assert_allclose(dist.mean, mean[0, 0].numpy(), atol=1e-5)
     np.testing.assert_allclose(dist.std, std[0, 0].numpy(), atol=1e-5)
-
-
-def test_selection_picks_least_fit_child_and_fitter_parent() -> None:
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        child, parent, factors = select_and_mutate([0.5, 0.1, 0.9, 0.3], rng, (0.8, 1.25))
-        assert child == 1 and parent in (0, 2, 3) and set(factors) <= {0.8, 1.25}
-    assert select_and_mutate([1.0, 1.0], rng, (0.8, 1.25)) is None
 
 
 def test_boxhead_trains_on_raw_actions(tmp_path) -> None:
