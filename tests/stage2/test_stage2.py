@@ -107,9 +107,13 @@ def test_numpy_and_torch_priors_agree(tiny_run) -> None:
     np.testing.assert_allclose(dist.std, std[0, 0].numpy(), atol=1e-5)
 
 
-def test_boxhead_trains_on_raw_actions(tmp_path) -> None:
-    summary = main(["--workdir", str(tmp_path), "--tiny", "--walker", "boxhead", "--drills",
-                    "follow", "--no-progress"])
+def test_boxhead_trains_on_raw_actions_and_resumes(tmp_path) -> None:
+    args = ["--workdir", str(tmp_path), "--tiny", "--walker", "boxhead", "--drills", "follow",
+            "--no-progress"]
+    main([*args, "--rounds", "1"])  # As if stopped after round 1 ...
+    summary = main(args)  # ... the rerun trains round 2 only, from the checkpoints.
+    population = json.loads((tmp_path / "follow" / "population.json").read_text())
+    assert population["round"] == 2 and all(len(f) == 2 for f in population["fitness"])
     meta = json.loads(prior_path(tmp_path, "follow").with_suffix(".json").read_text())
     assert meta["action_space"] == "joints" and meta["action_size"] == 3
     assert meta["decoder_sha256"] is None and meta["walker"] == "boxhead"
