@@ -64,7 +64,7 @@ def export_policy(
     action_space: Any = None,
     *,
     walker: str = "humanoid",
-    walker_version: str = "2020",
+    walker_version: str = "2019",
     action_space_kind: str | None = None,
     metadata: Mapping[str, Any] | None = None,
 ) -> Path:
