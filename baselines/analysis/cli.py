@@ -132,9 +132,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     args.fn(args)
 
 
+def _defaults_formatter() -> type[argparse.HelpFormatter]:
+    from football_env.cli import DefaultsHelpFormatter
+
+    return DefaultsHelpFormatter
+
+
 def _register_knowledge_commands(sub: argparse._SubParsersAction) -> None:
     """``cpd``, ``probe``, ``knowledge``, ``prior-kl`` (docs/knowledge.md)."""
     from baselines.analysis import cpd, knowledge, pass_value, prior_kl
 
     for module in (cpd, pass_value, knowledge, prior_kl):
         module.register(sub)
+    for parser in sub.choices.values():  # every option with its default, as the others
+        parser.formatter_class = _defaults_formatter()
