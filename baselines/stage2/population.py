@@ -47,6 +47,9 @@ def episode_fitness(trainer: Trainer, env: gym.Env, episodes: int, seed: int) ->
 
 
 def _set_lrs(trainer: Trainer, policy_lr: float, critic_lr: float) -> None:
+    """Sets the optimisers' learning rates and the trainer's config, which its checkpoints
+    record (a resume compares it with the member's current hyper-parameters)."""
+    trainer.config = replace(trainer.config, policy_lr=policy_lr, critic_lr=critic_lr)
     for group in trainer.learner.policy_opt.param_groups:
         group["lr"] = policy_lr
     for group in trainer.learner.critic_opt.param_groups:
