@@ -40,9 +40,11 @@ def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 
     import football_env
     from baselines.league.evaluators import evaluator_team
     from baselines.league.match import play_match
+    from football_env.rewards import channel_key
 
     env = football_env.parallel_env(team_size=1, walker="boxhead", time_limit=seconds)
     diffs, possession, ball_to_goal = [], [], []
+    vel_key = channel_key("velocity_ball_to_goal")
     for m in range(matches):
         home = m % 2 == 0
         ours, theirs = evaluator_team(spec, env, seed + m), evaluator_team(opponent, env,
@@ -54,7 +56,7 @@ def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 
         def observe(obs, rewards, terms, truncs, infos, agent=agent, our_team=our_team):
             nonlocal held, vel, steps
             held += _team_of(infos[agent]["possession"]) == our_team
-            vel += infos[agent]["reward_channels"]["velocity_ball_to_goal"]
+            vel += infos[agent][vel_key]
             steps += 1
 
         out = play_match(env, *((ours, theirs) if home else (theirs, ours)), seed=seed + m,

@@ -27,6 +27,7 @@ from football_env import constants
 from football_env.events import ContactTracker
 from football_env.observations import ARENA_KEYS, ObservationBuilder, to_egocentric
 from football_env.render import MatchRenderer
+from football_env.rewards import channel_key
 from football_env.scene import Scene, half_size_from_area
 from football_env.validation import check_action, check_render
 
@@ -55,8 +56,10 @@ class DrillEnv(gym.Env):
     reward_terms: ClassVar[tuple[str, ...]] = ()
     #: The channel the paper's fitness sums (Section 3.3 "Fitness Measure").
     fitness_channel: ClassVar[str] = ""
-    #: Every channel reported in ``info["reward_channels"]``.
+    #: Every channel, reported as ``info["reward_<name>"]`` (``rewards.channel_key``).
     channels: ClassVar[tuple[str, ...]] = ()
+    #: ``{channel: info key}`` of ``channels``, computed once per class.
+    _channel_keys: ClassVar[dict[str, str]] = {}
     #: Football observation keys beyond proprioception that the drill observes.
     football_keys: ClassVar[tuple[str, ...]] = ()
     #: Of the drill's context, what a transferable prior may see (appendix
@@ -66,6 +69,10 @@ class DrillEnv(gym.Env):
     uses_ball: ClassVar[bool] = True
     #: Instance attributes that make up the episode state (pickled with the physics).
     task_state: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls._channel_keys = {c: channel_key(c) for c in cls.channels}
 
     def __init__(self, render_mode: str | None = None, *, scene: Scene | None = None,
                  **overrides: Any):
@@ -267,9 +274,11 @@ class DrillEnv(gym.Env):
 
     def _make_info(self, channels: dict[str, float], unstable: bool) -> dict[str, Any]:
         """The info of a step (or of reset, with zero channels): the same keys and types
-        at reset and every step (``docs/drills.md``)."""
+        at reset and every step (``docs/drills.md``); channel ``name`` under
+        ``reward_<name>``."""
+        keys = self._channel_keys
         return {
-            "reward_channels": channels,
+            **{keys[k]: v for k, v in channels.items()},
             "fitness": channels[self.fitness_channel],
             "touched_ball": bool(self.contacts.touch[0]),
             "fallen": bool(self.contacts.fallen[0]),

@@ -37,6 +37,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 import drills
 from baselines.common.files import atomic_path
 from baselines.common.progress import progress
+from football_env.rewards import channels_in
 
 ALGORITHMS = {"ppo": PPO, "sac": SAC}
 
@@ -104,7 +105,7 @@ def evaluate(model, env_fn, episodes: int, seed: int) -> dict:
             obs, reward, terminated, truncated, info = env.step(action)
             total, fit, steps = total + reward, fit + info["fitness"], steps + 1
             touch = touch or bool(info.get("touched_ball", False))
-            for name, value in info.get("reward_channels", {}).items():
+            for name, value in channels_in(info).items():
                 sums[name] = sums.get(name, 0.0) + float(value)
             done = terminated or truncated
         returns.append(total), fitness.append(fit), lengths.append(steps), touched.append(touch)

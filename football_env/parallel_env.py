@@ -29,7 +29,10 @@ key                  type                         meaning
 ``match_result``     int [0]                      0 until the episode's last step; then
                                                   +1 / -1 / 0: this agent's team wins /
                                                   loses / draws on the score at that moment
-``reward_channels``  dict[str, float] [zeros]     every channel of ``rewards.CHANNELS``
+``reward_<name>``    float [0.0]                  one key per channel of ``rewards.CHANNELS``
+                                                  (``rewards.channel_key(name)``), in that
+                                                  order; ``rewards.channels_in(info)``
+                                                  gives them back as {name: float}
 ==================== ============================ ===========================================
 
 Team codes are 0 = home, 1 = away everywhere. ``score`` and ``touches`` are read-only
@@ -56,7 +59,7 @@ from pettingzoo import ParallelEnv
 from football_env import constants, validation
 from football_env.game import PLACEMENT_KEYS, FootballGame, uniform_spawn
 from football_env.render import MatchRenderer
-from football_env.rewards import CHANNELS
+from football_env.rewards import CHANNEL_KEYS, CHANNELS
 from football_env.validation import check_action
 
 #: ``FootballGame`` goal flag (+1 home scored, -1 away, 0 none) -> info ``goal_team``.
@@ -203,8 +206,7 @@ class FootballParallelEnv(ParallelEnv):
             "touches": _frozen(np.zeros(len(self.agents), dtype=bool)), "possession": -1,
             "goal_team": -1, "goal_scorer": -1, "match_result": 0,
         }
-        infos = {a: {**common, "reward_channels": dict.fromkeys(CHANNELS, 0.0)}
-                 for a in self.agents}
+        infos = {a: {**common, **dict.fromkeys(CHANNEL_KEYS, 0.0)} for a in self.agents}
         return self._observations(), infos
 
     def step(self, actions: dict[str, Any]):
@@ -240,13 +242,11 @@ class FootballParallelEnv(ParallelEnv):
             "goal_team": _GOAL_TEAM[outcome.goal],
             "goal_scorer": int(outcome.scorer),
         }
-        names = list(channels)
-        per_agent = np.stack([channels[k] for k in names], axis=1).tolist()
+        per_agent = np.stack([channels[k] for k in CHANNELS], axis=1).tolist()
         touched, fallen = outcome.touch.tolist(), outcome.fallen.tolist()
         results = channels["match_result"].astype(np.int64).tolist()
         infos = {a: {**common, "touched_ball": touched[i], "fallen": fallen[i],
-                     "match_result": results[i],
-                     "reward_channels": dict(zip(names, per_agent[i]))}
+                     "match_result": results[i], **dict(zip(CHANNEL_KEYS, per_agent[i]))}
                  for i, a in enumerate(agents)}
         observations = self._observations()
         if outcome.terminated or outcome.truncated:

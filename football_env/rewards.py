@@ -1,8 +1,11 @@
 """Football reward channels (appendix "Shaping Rewards", Table "Shaping rewards").
 
-Every channel is computed for all players at once and reported by name in
-``infos[agent]["reward_channels"]``; the environment reward itself is the game
+Every channel is computed for all players at once and reported as a flat float info
+key per channel, ``infos[agent]["reward_<name>"]`` (``channel_key(name)``; read them
+all back with ``channels_in(info)``); the environment reward itself is the game
 reward ``scoring + conceding`` (+1 when your team scores, -1 when it concedes).
+Flat numeric keys, not a nested dict, so that wrappers which tensorize every info
+value (TorchRL's ``PettingZooWrapper``, ``check_env_specs``) accept them.
 
 Definitions follow dm_control's soccer statistics observables where they exist
 (``stats_vel_to_ball``, ``stats_closest_vel_to_ball``, ``stats_vel_ball_to_goal``):
@@ -28,6 +31,8 @@ Definitions follow dm_control's soccer statistics observables where they exist
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from football_env.scene import Scene
@@ -42,6 +47,25 @@ CHANNELS = (
     "vel_ball_to_teammate_after_kick",
     "match_result",
 )
+#: Prefix of the flat info key of each reward channel: ``info["reward_<name>"]``.
+CHANNEL_KEY_PREFIX = "reward_"
+
+
+def channel_key(name: str) -> str:
+    """The info key of reward channel ``name``: ``"reward_" + name``."""
+    return CHANNEL_KEY_PREFIX + name
+
+
+def channels_in(info: Mapping) -> dict[str, float]:
+    """Every reward channel of an info dict: its ``reward_*`` keys, prefix stripped, in
+    insertion order (``{}`` when it has none)."""
+    n = len(CHANNEL_KEY_PREFIX)
+    return {k[n:]: v for k, v in info.items()
+            if isinstance(k, str) and k.startswith(CHANNEL_KEY_PREFIX)}
+
+
+#: Info keys of ``CHANNELS``, in order.
+CHANNEL_KEYS = tuple(channel_key(c) for c in CHANNELS)
 #: Grid resolution (points per axis) of the ``territory`` channel.
 TERRITORY_GRID = 16
 

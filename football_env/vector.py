@@ -63,9 +63,9 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from football_env import rewards as reward_channels
 from football_env.game import FootballGame, check_placement
 from football_env.parallel_env import FootballParallelEnv, agent_names
+from football_env.rewards import CHANNELS, channel_key
 from football_env.scenarios import with_scenario
 from football_env.validation import check_actions
 
@@ -147,8 +147,11 @@ def reset_mask(options: dict | None, n: int) -> tuple[np.ndarray, dict | None]:
     return mask, options or None
 
 
-#: The channels of ``infos["reward_channels"]``, in ``MatchBatch.channels`` order.
-INFO_CHANNELS = tuple(reward_channels.CHANNELS)
+#: The reward channels of the infos (keys ``rewards.channel_key(name)``), in
+#: ``MatchBatch.channels`` order.
+INFO_CHANNELS = tuple(CHANNELS)
+#: Their info keys ``reward_<name>``, in the same order.
+INFO_CHANNEL_KEYS = tuple(channel_key(c) for c in INFO_CHANNELS)
 
 
 class MatchBatch:
@@ -260,7 +263,8 @@ class MatchBatch:
 
     def infos(self) -> dict[str, np.ndarray]:
         """The single env's info keys for every match and player, batched: per-match
-        keys (N, ...), per-player keys (N, P); ``reward_channels`` {name: (N, P)}."""
+        keys (N, ...), per-player keys (N, P), among them one ``reward_<name>`` key (N, P)
+        per reward channel."""
         team = self.team()
         channels = self.channels.copy()
         possession = np.where(self.possessor >= 0, team[np.maximum(self.possessor, 0)], -1)
@@ -274,7 +278,7 @@ class MatchBatch:
             "goal_team": np.select([self.goal > 0, self.goal < 0], [0, 1], -1),
             "goal_scorer": self.scorer.copy(),
             "match_result": channels[:, INFO_CHANNELS.index("match_result")].astype(np.int64),
-            "reward_channels": {c: channels[:, k] for k, c in enumerate(INFO_CHANNELS)},
+            **{key: channels[:, k] for k, key in enumerate(INFO_CHANNEL_KEYS)},
         }
 
     def close(self) -> None:
@@ -282,7 +286,7 @@ class MatchBatch:
 
 
 #: Info keys with one value per player (the others are per match).
-PLAYER_INFO_KEYS = ("touched_ball", "fallen", "match_result")
+PLAYER_INFO_KEYS = ("touched_ball", "fallen", "match_result", *INFO_CHANNEL_KEYS)
 
 
 class _Autoreset:
@@ -324,9 +328,10 @@ class FootballSelfPlayVectorEnv(_Autoreset):
     observations {key: (num_envs, num_agents, ...)} float32 (or (num_envs, num_agents,
     size) with ``flatten_observations``), rewards (num_envs, num_agents) float64 (the
     game reward), terminated and truncated (num_envs,) bool, and infos: per-player keys
-    (``touched_ball``, ``fallen``, ``match_result``, ``reward_channels`` {name: (num_envs,
-    num_agents)}) and per-match keys (``score`` (num_envs, 2), ``touches`` (num_envs,
-    num_agents), ``physics_unstable``, ``possession``, ``goal_team``, ``goal_scorer``).
+    (``touched_ball``, ``fallen``, ``match_result``, and ``reward_<name>`` (num_envs,
+    num_agents) per reward channel) and per-match keys (``score`` (num_envs, 2),
+    ``touches`` (num_envs, num_agents), ``physics_unstable``, ``possession``,
+    ``goal_team``, ``goal_scorer``).
     """
 
     def __init__(self, num_envs: int, num_threads: int | None = None,
@@ -533,7 +538,6 @@ class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
         i = self._index
         for key in PLAYER_INFO_KEYS:
             infos[key] = infos[key][:, i]
-        infos["reward_channels"] = {k: v[:, i] for k, v in infos["reward_channels"].items()}
         if mask is None or mask.all():
             return _with_masks(infos, np.ones(self.num_envs, bool))
         return _with_masks(_where(mask, infos, _zeros(infos)), mask)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from baselines.analysis.recording import PITCH_FIELDS, Recording, save_recording
+from football_env.rewards import channels_in
 
 _STATE_KEYS = ("ball_pos", "ball_vel", "player_pos", "player_vel", "player_quat", "fallen",
                "touch")
@@ -40,7 +41,8 @@ class RecordingBuilder:
     def add(self, state: Mapping[str, Any], pitch: Mapping[str, float],
             reward_channels: Mapping[str, Mapping[str, float]] | None = None) -> None:
         """Append one step: ``state`` is ``env.match_state()``, ``reward_channels`` maps agent
-        name to its ``infos[agent]["reward_channels"]`` (None on the reset row)."""
+        name to its channels {name: float}, ``football_env.rewards.channels_in(infos[agent])``
+        (None on the reset row)."""
         row = {key: np.asarray(state[key]) for key in _STATE_KEYS}
         row["time"] = float(state["time"])
         row["last_touch"] = int(state.get("last_touch", -1))
@@ -132,7 +134,7 @@ class RecordingWrapper:
     def step(self, actions: dict) -> tuple[dict, dict, dict, dict, dict]:
         obs, rewards, terminations, truncations, infos = self.env.step(actions)
         if self._builder is not None:
-            channels = {a: info.get("reward_channels", {}) for a, info in infos.items()}
+            channels = {a: channels_in(info) for a, info in infos.items()}
             self._builder.add(self.env.match_state(), self.env.pitch(), channels)
             done = [terminations.get(a, False) or truncations.get(a, False) for a in terminations]
             if not self.env.agents or (done and all(done)):

@@ -33,6 +33,7 @@ from baselines.analysis.outputs import bar
 from baselines.analysis.recorder import RecordingBuilder, env_config
 from baselines.analysis.recording import Recording
 from football_env.policies import team_policies
+from football_env.rewards import channels_in
 
 
 @dataclass
@@ -105,7 +106,7 @@ def play(env: Any, agent: AnalysisAgent, games: int = 1, seed: int = 0,
                 actions.update({a: np.asarray(opponents[a](obs[a]), np.float32) for a in away})
             obs, _, _, _, infos = env.step(actions)
             builder.add(env.match_state(), env.pitch(),
-                        {a: info.get("reward_channels", {}) for a, info in infos.items()})
+                        {a: channels_in(info) for a, info in infos.items()})
         out.append(Rollout(
             recording=builder.build(), players=tuple(range(team_size)),
             observations=np.stack(flat), mean=_stack_steps(steps, "mean"),

@@ -27,8 +27,9 @@ class RewardChannel:
 
     The surrogate objective (Sec. 3.1, Eq. SurrogateObjectiveGeneral) is
     ``sum_l alpha_l * sum_t gamma_l^t r_l``; the critic has one output head per channel.
-    ``name`` is looked up in ``info["reward_channels"]`` when present, and ``"reward"`` refers
-    to the environment's scalar reward.
+    ``name`` is read from the info's flat key ``info["reward_<name>"]``
+    (``football_env.rewards.channel_key``), except ``"reward"`` (``ENV_REWARD``), which
+    always refers to the environment's scalar reward (not to an info key ``reward_reward``).
     """
 
     name: str = ENV_REWARD

@@ -1,7 +1,8 @@
 """A tiny multi-channel Gymnasium task for smoke tests and examples.
 
 ``PointMassEnv``: move a 2-D point to a random goal. Rewards come in two channels,
-``info["reward_channels"] = {"closeness": -|p - g|, "effort": -0.05 |a|^2}``, and the scalar env
+flat info keys ``info["reward_closeness"] = -|p - g|`` and ``info["reward_effort"] =
+-0.05 |a|^2`` (``football_env.rewards.channel_key``; 0.0 at reset), and the scalar env
 reward is their sum, so it exercises the multi-channel critic the football drills use.
 With ``dict_obs=True`` the observation is a Dict (``position``, ``goal``) instead of a Box.
 """
@@ -12,6 +13,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from football_env.rewards import channel_key
+
+#: The info keys of the two channels.
+CLOSENESS_KEY, EFFORT_KEY = channel_key("closeness"), channel_key("effort")
 
 
 class PointMassEnv(gym.Env):
@@ -36,16 +42,15 @@ class PointMassEnv(gym.Env):
         self._p = self.np_random.uniform(-1, 1, 2).astype(np.float32)
         self._g = self.np_random.uniform(-1, 1, 2).astype(np.float32)
         self._t = 0
-        return self._obs(), {}
+        return self._obs(), {CLOSENESS_KEY: 0.0, EFFORT_KEY: 0.0}
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict]:
         a = np.clip(np.asarray(action, np.float32), -1.0, 1.0)
         self._p = np.clip(self._p + 0.15 * a, -2.0, 2.0).astype(np.float32)
         self._t += 1
-        channels = {
-            "closeness": -float(np.linalg.norm(self._p - self._g)),
-            "effort": -0.05 * float(np.sum(a**2)),
-        }
-        reward = sum(channels.values())
+        closeness = -float(np.linalg.norm(self._p - self._g))
+        effort = -0.05 * float(np.sum(a**2))
+        reward = closeness + effort
         truncated = self._t >= self.episode_length
-        return self._obs(), reward, False, truncated, {"reward_channels": channels}
+        return self._obs(), reward, False, truncated, {CLOSENESS_KEY: closeness,
+                                                       EFFORT_KEY: effort}

@@ -35,6 +35,7 @@ only ``RESUMABLE_CONFIG_CHANGES`` may differ.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import os
 import warnings
@@ -54,6 +55,7 @@ from baselines.mpo.config import ENV_REWARD, MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
 from baselines.mpo.priors import PriorPolicy
 from baselines.mpo.replay import SequenceAdder, SequenceReplay
+from football_env.rewards import channel_key
 
 CHECKPOINT_NAME = "checkpoint.pt"
 CHECKPOINT_FORMAT = "humanoid-football/mpo-checkpoint/2"
@@ -61,20 +63,29 @@ CHECKPOINT_FORMAT = "humanoid-football/mpo-checkpoint/2"
 RESUMABLE_CONFIG_CHANGES = frozenset({"eval_every", "eval_episodes", "checkpoint_every"})
 
 
+@functools.lru_cache(maxsize=128)
+def _reward_sources(channels: tuple[RewardChannel, ...]) -> tuple[str | None, ...]:
+    """Per channel: its info key ``reward_<name>``, or None for ``ENV_REWARD`` (the env's
+    scalar reward). Computed once per channel tuple, not on every step."""
+    return tuple(None if ch.name == ENV_REWARD else channel_key(ch.name) for ch in channels)
+
+
 def extract_rewards(
     reward: float, info: dict[str, Any], channels: Sequence[RewardChannel]
 ) -> np.ndarray:
-    """Per-channel rewards: ``info["reward_channels"][name]`` when present, else the env reward
-    for the channel named ``"reward"``."""
-    table = info.get("reward_channels", {})
-    out = np.empty(len(channels), np.float32)
-    for i, ch in enumerate(channels):
-        if ch.name in table:
-            out[i] = table[ch.name]
-        elif ch.name == ENV_REWARD:
+    """Per-channel rewards: the env's scalar ``reward`` for the channel named ``ENV_REWARD``
+    (``"reward"``), else the info's flat key ``rewards.channel_key(name)``
+    (``info["reward_<name>"]``). ``ENV_REWARD`` always means the scalar reward: an env
+    channel literally named ``"reward"`` (info key ``reward_reward``) is not read for it."""
+    sources = _reward_sources(tuple(channels))
+    out = np.empty(len(sources), np.float32)
+    for i, key in enumerate(sources):
+        if key is None:
             out[i] = reward
+        elif key in info:
+            out[i] = info[key]
         else:
-            raise KeyError(f"reward channel {ch.name!r} not in info['reward_channels']")
+            raise KeyError(f"reward channel {channels[i].name!r}: no info[{key!r}]")
     return out
 
 

@@ -16,6 +16,9 @@ from collections.abc import Mapping
 import numpy as np
 
 COMIC_MAX = 0.5 * 1.0 + 0.5 * (0.1 + 1.0 + 0.15 + 0.65)
+#: The channels of ``comic_reward``, in its order.
+COMIC_CHANNELS = ("appendages", "body_quaternions", "center_of_mass", "joints_velocity",
+                  "termination")
 
 
 def bounded_quat_dist(source: np.ndarray, target: np.ndarray) -> np.ndarray:

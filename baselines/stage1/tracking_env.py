@@ -34,9 +34,10 @@ from gymnasium import spaces
 
 from baselines.mocap.clip import Clip
 from baselines.mocap.humanoid import ROOT_QPOS, HumanoidKinematics
-from baselines.stage1.rewards import comic_reward, termination_error
+from baselines.stage1.rewards import COMIC_CHANNELS, comic_reward, termination_error
 from football_env import constants
 from football_env.observations import ObservationBuilder, proprioception_keys
+from football_env.rewards import channel_key
 from football_env.scene import Scene
 from football_env.validation import check_action
 
@@ -70,8 +71,9 @@ class TrackingEnv(gym.Env):
       normalise_reward: divide the CoMic reward by its maximum 1.45.
 
     ``reset(options={"clip": i, "start_step": s})`` picks the clip and start.
-    ``info``: ``termination_error``, ``reward_channels``, ``step_index``,
-    ``clip_index``, ``reference_ctrl`` (controls of the next reference pose).
+    ``info``: ``termination_error``, ``reward_<name>`` (float, one per channel of
+    ``rewards.COMIC_CHANNELS``; 0.0 at reset), ``step_index``, ``clip_index``,
+    ``reference_ctrl`` (controls of the next reference pose).
     """
 
     metadata = {"render_modes": []}
@@ -201,7 +203,7 @@ class TrackingEnv(gym.Env):
         if not 0 <= start <= self.final_step - 1:
             raise ValueError(f"start_step {start} outside [0, {self.final_step - 1}]")
         self._reset_to(clip, start)
-        return self._observe(), self._info(0.0, {})
+        return self._observe(), self._info(0.0, _ZERO_CHANNELS)
 
     def apply(self, action) -> bool:
         """One control step of the physics with ``action`` (clipped to [-1, 1]); False if unstable.
@@ -236,9 +238,15 @@ class TrackingEnv(gym.Env):
         return obs, (0.0 if unstable else reward), terminated, truncated, info
 
     def _info(self, error: float, channels: dict[str, float]) -> dict:
-        return {"termination_error": error, "reward_channels": channels,
+        return {"termination_error": error,
+                **{_CHANNEL_KEYS[k]: v for k, v in channels.items()},
                 "step_index": self.step_index, "clip_index": self.clip_index,
                 "reference_ctrl": self.reference_ctrl().copy()}
+
+
+#: ``{channel: info key}`` of the CoMic channels, and their reset values.
+_CHANNEL_KEYS = {c: channel_key(c) for c in COMIC_CHANNELS}
+_ZERO_CHANNELS = dict.fromkeys(COMIC_CHANNELS, 0.0)
 
 
 class FlatObservation(gym.ObservationWrapper):

@@ -11,6 +11,7 @@ import pytest
 
 import drills
 from football_env.observations import ARENA_KEYS, BALL_KEYS
+from football_env.rewards import channels_in
 from tests.drills.helpers import ZERO
 
 
@@ -37,7 +38,7 @@ def rollout(env: gym.Env, seed: int, steps: int) -> list:
     out = [obs]
     for _ in range(steps):
         obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 56))
-        out.append((obs, reward, terminated, truncated, info["reward_channels"]))
+        out.append((obs, reward, terminated, truncated, channels_in(info)))
         if terminated or truncated:
             obs, _ = env.reset()
             out.append(obs)
@@ -76,7 +77,7 @@ def test_pickle_mid_episode_continues_identically(drill_id):
     for action in actions:
         first, second = env.step(action), clone.step(action)
         assert_same(first[:4], second[:4])
-        assert first[4]["reward_channels"] == second[4]["reward_channels"]
+        assert channels_in(first[4]) == channels_in(second[4])
         if first[2] or first[3]:
             break
     # the episode rng travels too: the next resets agree
@@ -184,8 +185,8 @@ def test_reset_info_carries_every_step_key_with_the_same_types(drill_id):
         assert type(reset_info[key]) is type(value), key
         if isinstance(value, np.ndarray):
             assert (reset_info[key].dtype, reset_info[key].shape) == (value.dtype, value.shape)
-    assert list(reset_info["reward_channels"]) == list(step_info["reward_channels"])
-    assert set(reset_info["reward_channels"].values()) == {0.0}
+    assert list(channels_in(reset_info)) == list(channels_in(step_info))
+    assert set(channels_in(reset_info).values()) == {0.0}
     assert reset_info["fitness"] == 0.0 and reset_info["touched_ball"] is False
 
 

@@ -8,6 +8,7 @@ import pytest
 import drills
 from drills.kick_to_target import sample_target
 from drills.moving_target import sample_path
+from football_env.rewards import channels_in
 from tests.drills.helpers import THROW_STEPS, ZERO, place, run, throw_at_feet
 
 
@@ -43,7 +44,7 @@ def test_shoot_goal_after_budget_does_not_count(shoot):
     x = shoot.pitch.field_half_length - 0.1
     place(shoot, (0.0, -6.0, 0.0), ball=(x, 0.0), ball_vel=(6.0, 0.0, 0.0))
     _, _, terminated, _, info = shoot.step(ZERO)
-    assert terminated and info["reward_channels"]["scoring"] == 0.0
+    assert terminated and channels_in(info)["scoring"] == 0.0
 
 
 def test_shoot_budget_spent_and_ball_at_rest_ends_episode(shoot):

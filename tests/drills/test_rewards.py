@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from football_env import constants
-from football_env.rewards import RewardChannels
+from football_env.rewards import RewardChannels, channels_in
 from tests.drills.helpers import ZERO, place
 
 
@@ -21,7 +21,7 @@ def test_follow_close_to_target(follow):
     _, reward, _, _, info = follow.step(ZERO)
     player = follow.scene.player_pos()[0, :2]
     exact = np.exp(-0.5 * np.linalg.norm(player - [3.0, 4.0]))
-    assert info["reward_channels"] == {"close_to_target": pytest.approx(exact, rel=1e-12)}
+    assert channels_in(info) == {"close_to_target": pytest.approx(exact, rel=1e-12)}
     assert reward == info["fitness"] == pytest.approx(exact, rel=1e-12)
     assert reward == pytest.approx(np.exp(-2.5), abs=5e-3)  # 5 m away, barely moved
 
@@ -39,7 +39,7 @@ def test_dribble_channels(dribble):
     place(dribble, (-5.0, -5.0, 0.0), ball=(2.0, 0.0), ball_vel=(0.0, 2.0, 0.0))
     dribble.target_start, dribble.target_velocity = np.array([2.0, 3.0]), np.zeros(2)
     _, reward, _, _, info = dribble.step(ZERO)
-    ch = info["reward_channels"]
+    ch = channels_in(info)
     ball = dribble.scene.ball_pos()[:2]
     assert ch["ball_close_to_target"] == pytest.approx(
         np.exp(-0.5 * np.linalg.norm(ball - [2.0, 3.0])), rel=1e-12)
@@ -63,7 +63,7 @@ def test_dribble_shaping_weights_enter_the_reward():
     env = drills.DribbleEnv(shaping_weights={"velocity_player_to_ball": 0.5})
     env.reset(seed=3)
     _, reward, _, _, info = env.step(ZERO)
-    ch = info["reward_channels"]
+    ch = channels_in(info)
     assert reward == pytest.approx(ch["ball_close_to_target"] + 0.5 * ch["velocity_player_to_ball"])
     with pytest.raises(ValueError, match="unknown channels"):
         drills.DribbleEnv(shaping_weights={"scoring": 1.0})
@@ -74,7 +74,7 @@ def test_shoot_scoring_and_velocity_to_goal(shoot):
     x = shoot.pitch.field_half_length - 0.1
     place(shoot, (0.0, -6.0, 0.0), ball=(x, 0.0), ball_vel=(6.0, 0.0, 0.0))
     _, reward, terminated, truncated, info = shoot.step(ZERO)
-    ch = info["reward_channels"]
+    ch = channels_in(info)
     assert ch["scoring"] == 1.0 and info["fitness"] == 1.0 and info["goal"] == 1
     assert terminated and not truncated
     depth, _, height = constants.GOAL_SIZE
@@ -93,8 +93,8 @@ def test_shoot_own_goal_ends_without_score(shoot):
     place(shoot, (0.0, -6.0, 0.0), ball=(x, 0.0), ball_vel=(-6.0, 0.0, 0.0))
     _, _, terminated, _, info = shoot.step(ZERO)
     assert terminated and info["goal"] == -1
-    assert info["reward_channels"]["scoring"] == 0.0 and info["fitness"] == 0.0
-    assert info["reward_channels"]["velocity_ball_to_goal"] < 0
+    assert channels_in(info)["scoring"] == 0.0 and info["fitness"] == 0.0
+    assert channels_in(info)["velocity_ball_to_goal"] < 0
 
 
 def test_kick_to_target_channels(kick):
@@ -102,7 +102,7 @@ def test_kick_to_target_channels(kick):
     place(kick, (-5.0, -5.0, 0.0), ball=(0.0, 0.0), ball_vel=(3.0, 0.0, 0.0))
     kick.target = np.array([5.0, 0.0])
     _, reward, _, _, info = kick.step(ZERO)
-    ch = info["reward_channels"]
+    ch = channels_in(info)
     ball = kick.scene.ball_pos()[:2]
     assert ch["ball_close_to_target"] == pytest.approx(
         np.exp(-0.2 * np.linalg.norm(ball - [5.0, 0.0])), rel=1e-12)

@@ -7,6 +7,7 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import api_test, parallel_api_test
 
 import football_env
+from football_env.rewards import channels_in
 
 # Expected checker warnings, filtered with the reason:
 # * PettingZoo's api_test warns "Observation is not a NumPy array" for every Dict
@@ -110,13 +111,13 @@ def test_reward_channels_and_events_in_infos():
     env = football_env.parallel_env()
     env.reset(seed=0)
     _, rewards, _, _, infos = env.step({a: np.zeros(56) for a in env.agents})
-    channels = infos["home_0"]["reward_channels"]
+    channels = channels_in(infos["home_0"])
     assert set(channels) == {"scoring", "conceding", "closest_velocity_to_ball",
                              "velocity_ball_to_goal", "velocity_player_to_ball", "territory",
                              "vel_ball_to_teammate_after_kick", "match_result"}
     assert rewards["home_0"] == channels["scoring"] + channels["conceding"]
     # territory of the two teams sums to one
-    total = infos["home_0"]["reward_channels"]["territory"] + infos["away_0"]["reward_channels"][
+    total = channels_in(infos["home_0"])["territory"] + channels_in(infos["away_0"])[
         "territory"]
     assert total == pytest.approx(1.0)
 

@@ -7,6 +7,7 @@ from dm_control.locomotion import soccer
 import football_env
 from football_env import constants
 from football_env.reference import dm_control_soccer
+from football_env.rewards import channels_in
 
 SIZE = (15.0, 11.0)
 
@@ -50,7 +51,7 @@ def test_same_state_and_actions_give_dm_controls_trajectory(version):
                     [np.ravel(theirs[player][f"{prefix}_{row}_{f}"]) for f in features])
                 np.testing.assert_allclose(values, expected, rtol=1e-5, atol=1e-5)
         # shaping channels equal dm_control's statistics observables
-        channels = infos[ours.possible_agents[player]]["reward_channels"]
+        channels = channels_in(infos[ours.possible_agents[player]])
         for ours_key, their_key in (("velocity_player_to_ball", "stats_vel_to_ball"),
                                     ("closest_velocity_to_ball", "stats_closest_vel_to_ball"),
                                     ("velocity_ball_to_goal", "stats_vel_ball_to_goal")):

@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from football_env.rewards import CHANNELS
+from football_env.rewards import CHANNEL_KEY_PREFIX, CHANNELS, channel_key, channels_in
 from tests.football_env.helpers import PITCH, placed_env, still
 
 FIELD_X = PITCH[0] - 2 * 0.61
@@ -23,7 +23,7 @@ CONTRACT = {
     "goal_team": (int, None, None),
     "goal_scorer": (int, None, None),
     "match_result": (int, None, None),
-    "reward_channels": (dict, None, None),
+    **{channel_key(c): (float, None, None) for c in CHANNELS},
 }
 
 
@@ -33,8 +33,8 @@ def assert_contract(info: dict) -> None:
         assert type(info[key]) is kind, (key, type(info[key]))
         if dtype is not None:
             assert info[key].dtype == dtype and info[key].shape == shape, key
-    assert list(info["reward_channels"]) == list(CHANNELS)
-    assert all(type(v) is float for v in info["reward_channels"].values())
+    assert list(channels_in(info)) == list(CHANNELS)
+    assert all(type(v) is float for v in channels_in(info).values())
 
 
 def goal_env(direction: int = 1, **kwargs):
@@ -51,7 +51,7 @@ def test_reset_and_every_step_share_keys_and_types_across_a_goal():
         assert info["score"].tolist() == [0, 0] and not info["touches"].any()
         assert (info["possession"], info["goal_team"], info["goal_scorer"],
                 info["match_result"]) == (-1, -1, -1, 0)
-        assert set(info["reward_channels"].values()) == {0.0}
+        assert set(channels_in(info).values()) == {0.0}
     goals = 0
     while env.agents:
         _, _, _, _, infos = env.step(still(env))
@@ -74,8 +74,8 @@ def test_match_result_on_time_limit_after_a_goal():
     home, away = infos["home_0"]["score"]  # each kick-off rolls the ball in again
     assert home >= 1 and away == 0 and all(truncs.values())
     assert results[-1] == {"home_0": 1, "home_1": 1, "away_0": -1, "away_1": -1}
-    assert infos["away_1"]["reward_channels"]["match_result"] == -1.0
-    channels = infos["home_0"]["reward_channels"]  # the env reward stays the game reward
+    assert channels_in(infos["away_1"])["match_result"] == -1.0
+    channels = channels_in(infos["home_0"])  # the env reward stays the game reward
     assert rewards["home_0"] == channels["scoring"] + channels["conceding"]
 
 
@@ -137,3 +137,13 @@ def test_gymnasium_vector_env_with_a_goal_in_one_sub_env_only():
         assert np.stack(seen)[:, 1].max() == 0 and np.stack(seen)[:, 0].max() == -1
     finally:
         envs.close()
+
+
+def test_channel_keys_are_flat_and_read_back_in_order():
+    assert CHANNEL_KEY_PREFIX == "reward_" and channel_key("territory") == "reward_territory"
+    info = {"score": 1, "reward_b": 2.0, "fitness": 0.5, "reward_a": 1.0, "reward": 9.0}
+    assert list(channels_in(info).items()) == [("b", 2.0), ("a", 1.0)]  # "reward": not one
+    assert channels_in({}) == {}
+    _, infos = goal_env().reset(seed=0)
+    # numeric values only (no nested dict): what TorchRL's PettingZooWrapper tensorizes
+    assert not any(isinstance(v, dict) for v in infos["home_0"].values())

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from football_env import constants
+from football_env.rewards import channels_in
 from tests.football_env.helpers import PITCH, placed_env, still
 
 FIELD_X = PITCH[0] - 2 * constants.GOAL_SIZE[0]
@@ -28,7 +29,7 @@ def test_ball_across_goal_line_scores_for_the_right_team_and_restarts(direction,
     assert rewards == {"home_0": sign, "home_1": sign, "away_0": -sign, "away_1": -sign}
     assert infos["home_0"]["goal_team"] == (0 if scorer == "home" else 1)
     assert infos["home_0"]["goal_scorer"] == -1  # nobody touched the ball
-    assert infos["away_0"]["reward_channels"]["scoring" if scorer == "away" else "conceding"] != 0
+    assert channels_in(infos["away_0"])["scoring" if scorer == "away" else "conceding"] != 0
     assert not any(terms.values()) and env.agents  # play continues
     # restart: the kick-off placed the ball back where the spawner puts it, at rest
     np.testing.assert_allclose(env.match_state()["ball_pos"][:2], ball[:2], atol=1e-6)

@@ -16,6 +16,7 @@ import drills
 import drills.vector
 import football_env
 from football_env.game import uniform_spawn
+from football_env.rewards import CHANNEL_KEY_PREFIX
 from football_env.vector import FootballSelfPlayVectorEnv, FootballVectorEnv
 
 
@@ -127,11 +128,9 @@ def compare_self_play(kwargs: dict, n: int, threads: int, steps: int) -> None:
             for j, a in enumerate(agents):
                 for key, value in single_infos[a].items():
                     batched = infos[key]
-                    if key == "reward_channels":
-                        value = np.array([value[c] for c in batched])
-                        batched = np.stack(list(batched.values()), axis=-1)
-                    row = batched[i, j] if key in ("touched_ball", "fallen", "match_result",
-                                                   "reward_channels") else batched[i]
+                    per_player = (key in ("touched_ball", "fallen", "match_result")
+                                  or key.startswith(CHANNEL_KEY_PREFIX))
+                    row = batched[i, j] if per_player else batched[i]
                     np.testing.assert_array_equal(row, value, err_msg=f"{t} {key}")
         actions = rng.uniform(-1, 1, (n, len(agents), size))
         obs, rewards, terminated, truncated, infos = vector.step(actions)

@@ -12,6 +12,7 @@ import torch
 
 from baselines.common.files import TEMPORARY_MARKER
 from baselines.mpo import (
+    ENV_REWARD,
     Actor,
     Learner,
     ObservationSpec,
@@ -29,11 +30,17 @@ CHANNELS = (RewardChannel("closeness", alpha=1.0, gamma=0.9),
 
 
 def test_extract_rewards() -> None:
-    info = {"reward_channels": {"closeness": -1.5, "effort": -0.25}}
+    info = {"reward_closeness": -1.5, "reward_effort": -0.25}
     np.testing.assert_allclose(extract_rewards(3.0, info, CHANNELS), [-1.5, -0.25])
     np.testing.assert_allclose(extract_rewards(3.0, {}, (RewardChannel(),)), [3.0])
-    with pytest.raises(KeyError):
+    # ENV_REWARD ("reward") is the env's scalar reward, never an info channel named "reward"
+    both = (RewardChannel(ENV_REWARD), RewardChannel("closeness"))
+    np.testing.assert_allclose(extract_rewards(3.0, {**info, "reward_reward": 7.0}, both),
+                               [3.0, -1.5])
+    with pytest.raises(KeyError, match="reward_closeness"):
         extract_rewards(3.0, {}, CHANNELS)
+    _, reset_info = PointMassEnv().reset(seed=0)
+    np.testing.assert_allclose(extract_rewards(0.0, reset_info, CHANNELS), [0.0, 0.0])
 
 
 def test_actor_is_batched_bounded_and_resettable() -> None:
