@@ -41,9 +41,10 @@ last step is the one whose termination or truncation is True: a time-limit trunc
 ``terminate_on_goal`` (the scorers win) or a physics blow-up (``physics_unstable``; the
 result is still the score at that moment: drop such episodes if you want only clean
 ones). The env reward stays the game reward (+1 your team scores, -1 it concedes);
-``match_result`` is  also the ``match_result`` reward channel (paper, "Learning
-Framework", "General Training Setup": in the football task players receive +1 / -1 on
-the terminal state when their team wins / loses, 0 for a tie). The same table is in
+``match_result`` is also the ``match_result`` reward channel, as a float in
+``reward_match_result`` (paper, "Learning Framework", "General Training Setup": in the
+football task players receive +1 / -1 on the terminal state when their team wins /
+loses, 0 for a tie). The same table is in
 ``docs/observations.md``.
 """
 

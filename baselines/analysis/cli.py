@@ -66,6 +66,7 @@ def _info(args: argparse.Namespace) -> None:
     rec = load_recording(args.recording)
     print(json.dumps({"agents": rec.agents, "team_size": rec.team_size, "steps": rec.n_steps,
                       "duration_s": rec.duration, "goals": int((rec.goal != 0).sum()),
+                      # the recording's channel names (a report field, not an env info key)
                       "reward_channels": rec.reward_names, "has_qpos": rec.qpos is not None,
                       "metadata": rec.metadata}, indent=2))
 
