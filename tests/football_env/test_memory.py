@@ -4,6 +4,8 @@ gigabytes), and envs freed when dropped (the suite's processes stay small)."""
 from __future__ import annotations
 
 import gc
+import subprocess
+import sys
 import weakref
 
 import mujoco
@@ -11,7 +13,6 @@ import numpy as np
 import pytest
 
 import football_env
-from football_env.scene import arena_bytes
 
 
 def _warnings(data) -> dict[str, int]:
@@ -30,15 +31,30 @@ def test_a_dropped_env_is_freed():
     assert ref() is None
 
 
+_ELEVEN_A_SIDE = """
+import mujoco
+import football_env
+from football_env.scene import arena_bytes
+
+env = football_env.parallel_env(team_size=11, time_limit=0.3)
+model, data = env.game.scene.model, env.game.scene.data
+assert model.narena == arena_bytes(22) < 100 * 2**20, model.narena  # dm_control's: 5.4 GB
+obs, _ = env.reset(seed=0)
+assert obs["home_0"]["opponents"].shape == (11, 27)
+assert obs["home_0"]["teammates"].shape == (10, 27)
+env.step({a: env.action_space(a).sample() for a in env.agents})
+warnings = {mujoco.mjtWarning(i).name: data.warning[i].number
+            for i in range(len(data.warning)) if data.warning[i].number}
+assert warnings == {}, warnings
+"""
+
+
 def test_eleven_a_side_builds_and_plays_without_arena_warnings():
-    env = football_env.parallel_env(team_size=11, time_limit=0.3)
-    model, data = env.game.scene.model, env.game.scene.data
-    assert model.narena == arena_bytes(22) < 100 * 2**20  # dm_control's sizes: 5.4 GB
-    obs, _ = env.reset(seed=0)
-    assert obs["home_0"]["opponents"].shape == (11, 27)
-    assert obs["home_0"]["teammates"].shape == (10, 27)
-    env.step({a: env.action_space(a).sample() for a in env.agents})
-    assert _warnings(data) == {}
+    """In its own interpreter: an 11 v 11 env is about 1.1 GB of model (textures), which
+    would otherwise stay in the test process's peak memory (README: under 2 GB)."""
+    result = subprocess.run([sys.executable, "-c", _ELEVEN_A_SIDE], capture_output=True,
+                            text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
 
 
 @pytest.mark.slow
