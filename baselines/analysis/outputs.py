@@ -7,32 +7,11 @@ one folder can hold a match report and all analyses of the same agent.
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from baselines.common.files import atomic_path
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
+from baselines.common.files import atomic_path, jsonable, write_json
 
 
 def write_analysis(out_dir: str | Path, name: str, markdown: str, data: Mapping[str, Any]
@@ -41,8 +20,7 @@ def write_analysis(out_dir: str | Path, name: str, markdown: str, data: Mapping[
     atomically; returns the Markdown path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out / f"{name}.json") as tmp:
-        tmp.write_text(json.dumps(_jsonable(data), indent=2))
+    write_json(out / f"{name}.json", jsonable(data, nonfinite_as_null=True), indent=2)
     with atomic_path(out / f"{name}.md") as tmp:
         tmp.write_text(markdown)
     return out / f"{name}.md"

@@ -11,10 +11,15 @@ those at the next start.
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 #: Marker in the name of every temporary that ``atomic_path`` creates.
 TEMPORARY_MARKER = ".partial-"
@@ -53,3 +58,30 @@ def remove_stale_temporaries(folder: str | os.PathLike[str], recursive: bool = T
     for p in removed:
         p.unlink(missing_ok=True)
     return removed
+
+
+def jsonable(value: Any, nonfinite_as_null: bool = False) -> Any:
+    """``value`` with mappings, tuples, NumPy arrays and NumPy scalars turned into JSON types
+    (keys as strings); ``nonfinite_as_null`` writes NaN / inf as null (strict JSON)."""
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v, nonfinite_as_null) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v, nonfinite_as_null) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist(), nonfinite_as_null)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return None if nonfinite_as_null and not math.isfinite(v) else v
+    return value
+
+
+def write_json(path: str | os.PathLike[str], value: Any, indent: int = 1) -> Path:
+    """Writes ``value`` as JSON to ``path`` atomically (``atomic_path``); returns the path."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(value, indent=indent))
+    return path

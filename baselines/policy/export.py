@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.common.files import atomic_path
+from baselines.common.files import atomic_path, jsonable
 from baselines.policy.numpy_policy import POLICY_FORMAT, POLICY_VERSION, policy_paths
 
 
@@ -111,7 +111,7 @@ def export_policy(
         "action_space": kind,
         "action_low": action_space.low.astype(float).tolist() if bounded else None,
         "action_high": action_space.high.astype(float).tolist() if bounded else None,
-        "mpo_config": _jsonable(dataclasses.asdict(net.config)),
+        "mpo_config": jsonable(dataclasses.asdict(net.config)),
         "tensors": {k: list(v.shape) for k, v in tensors.items()},
     }
     for key, value in (metadata or {}).items():
@@ -125,11 +125,3 @@ def export_policy(
     with atomic_path(json_path) as tmp:
         tmp.write_text(text)
     return weights
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    return value

@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from baselines.common.extras import require
-from baselines.common.files import atomic_path, remove_stale_temporaries
+from baselines.common.files import remove_stale_temporaries, write_json
 from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir, require_mocap_dir
 from baselines.stage1.config import PRESETS, Stage1Config
 
@@ -82,7 +82,7 @@ def cmd_track(args, cfg: Stage1Config, workdir: Path) -> None:
               f"  reward/step {r['mean_reward']:.3f}")
     mean = sum(r["tracked_fraction"] for r in records) / len(records)
     print(f"mean fraction of snippet tracked: {mean:.3f}")
-    _write_json(workdir / "experts" / "summary.json", records)
+    write_json(workdir / "experts" / "summary.json", records)
 
 
 def cmd_rollout(args, cfg: Stage1Config, workdir: Path) -> None:
@@ -101,7 +101,7 @@ def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
     held = holdout_snippets([r.snippet for r in rollouts], cfg.npmp.holdout_fraction, cfg.seed)
     train = [r for r in rollouts if r.snippet not in held]
     _, history = distill(train, attrs, cfg.npmp, workdir / "npmp", cfg.seed)
-    _write_json(workdir / "npmp" / "holdout.json", held)
+    write_json(workdir / "npmp" / "holdout.json", held)
     print(f"held out: {held}; final {history[-1]}")
     print(f"decoder -> {workdir / 'npmp' / 'decoder.safetensors'}")
 
@@ -127,12 +127,7 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
     ratio = random["random_latents"]["upright_seconds"] / max(
         random["random_joints"]["upright_seconds"], 1e-9)
     print(f"upright time ratio (random latents / random joints): {ratio:.2f}")
-    _write_json(workdir / "evaluation.json", {"tracking": rows, "random": random})
-
-
-def _write_json(path: Path, value) -> None:
-    with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(value, indent=2))
+    write_json(workdir / "evaluation.json", {"tracking": rows, "random": random})
 
 
 COMMANDS = {"convert": cmd_convert, "track": cmd_track, "rollout": cmd_rollout,

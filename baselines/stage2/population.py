@@ -20,7 +20,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.common.files import atomic_path
+from baselines.common.files import write_json
 from baselines.league.pbt import evolve, sample_hyperparameters
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.train import Trainer
@@ -93,8 +93,7 @@ class Population:
 
     def _save(self) -> None:
         self.state["rng"] = self.rng.bit_generator.state
-        with atomic_path(self.state_path) as tmp:
-            tmp.write_text(json.dumps(self.state, indent=1))
+        write_json(self.state_path, self.state)
 
     def latest_fitness(self) -> list[float]:
         return [f[-1] if f else -np.inf for f in self.state["fitness"]]

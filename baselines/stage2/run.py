@@ -11,7 +11,6 @@ Workdir layout (every file written atomically; rerunning the same command resume
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -19,7 +18,7 @@ from typing import Any
 import gymnasium as gym
 from gymnasium import spaces
 
-from baselines.common.files import atomic_path, remove_stale_temporaries
+from baselines.common.files import jsonable, remove_stale_temporaries, write_json
 from baselines.common.progress import progress
 from baselines.policy import export_policy
 from baselines.stage2.config import DRILL_IDS, Stage2Config
@@ -107,16 +106,7 @@ def run_stage2(config: Stage2Config, workdir: str | Path, decoder: str | Path | 
                           disable=not show_progress):
         results.append(run_drill(drill, config, workdir, decoder, decoder_sha, log))
     summary = {"walker": config.walker, "decoder": None if decoder is None else str(decoder),
-               "decoder_sha256": decoder_sha, "config": _jsonable(config.to_dict()),
+               "decoder_sha256": decoder_sha, "config": jsonable(config.to_dict()),
                "drills": results}
-    with atomic_path(workdir / "stage2.json") as tmp:
-        tmp.write_text(json.dumps(summary, indent=1))
+    write_json(workdir / "stage2.json", summary)
     return summary
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    return value

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from baselines.common.files import atomic_path, remove_stale_temporaries
+from baselines.common.files import atomic_path, remove_stale_temporaries, write_json
 from baselines.common.progress import progress
 from baselines.league.agent import LeagueAgent, PolicyPrior, load_policy_snapshot
 from baselines.league.elo import EloTable, top_k
@@ -132,8 +132,7 @@ class Stage3Run:
             saved.minutes, saved.max_env_steps = config.minutes, config.max_env_steps
             config = saved
         self.config = config
-        with atomic_path(self.workdir / CONFIG_FILE) as tmp:
-            tmp.write_text(json.dumps(config.to_dict(), indent=1))
+        write_json(self.workdir / CONFIG_FILE, config.to_dict())
         self.show_progress = show_progress
         self.backend = make_backend(backend, ray_address)
         self.env_fn = functools.partial(make_env, config.to_dict())
@@ -410,8 +409,7 @@ class Stage3Run:
             files.append(path.name)
         c["checkpoints"] = n
         old, self.agent_files = self.agent_files, files
-        with atomic_path(self.workdir / LEAGUE_FILE) as tmp:
-            tmp.write_text(json.dumps(self._state(), indent=1))
+        write_json(self.workdir / LEAGUE_FILE, self._state())
         for f in old:  # only after league.json names the new files
             (folder / f).unlink(missing_ok=True)
         self.write_reports(plots)
@@ -455,8 +453,7 @@ class Stage3Run:
             "nash": dict(zip(self.names, np.round(nash, 4).tolist())),
             "evaluator_elo": {n: round(self.elo.rating(n), 1) for n in self.pool},
         }
-        with atomic_path(self.workdir / "summary.json") as tmp:
-            tmp.write_text(json.dumps(summary, indent=1))
+        write_json(self.workdir / "summary.json", summary)
         return summary
 
     def write_reports(self, plots: bool = True) -> None:
