@@ -11,7 +11,6 @@ EXTRA_OF_MODULE = {
     "stable_baselines3": "train",
     "h5py": "train",
     "scipy": "train",
-    "tqdm": "train",
     "safetensors": "npmp",
     "matplotlib": "analysis",
     "mplsoccer": "analysis",
