@@ -16,6 +16,7 @@ from typing import Any
 from baselines.league.pbt import PBTConfig, football_hyper_specs
 from baselines.mpo.config import RewardChannel
 from baselines.mpo.football import FOOTBALL_CHANNELS
+from football_env.constants import EVALUATION_TIME_LIMIT, TRAINING_TIME_LIMIT
 
 #: Sec. 7 ablations: which reward channels the agents optimise and whether priors are used.
 #: ``full``: sparse game rewards + the two dense shaping channels, drill priors when given.
@@ -50,8 +51,8 @@ class Stage3Config:
     seed: int = 0
 
     # --- Matches (Sec. 2: training matches last 45 s; evaluation 90 s).
-    train_time_limit: float = 45.0
-    eval_time_limit: float = 90.0
+    train_time_limit: float = TRAINING_TIME_LIMIT
+    eval_time_limit: float = EVALUATION_TIME_LIMIT
     eval_matches: int = 64  # per agent per evaluation round, cycling through the pool
     eval_every_steps: int = 200_000  # env steps between evaluation rounds
     evaluators: tuple[str, ...] = ()  # empty: every built-in evaluator for the walker
@@ -163,7 +164,8 @@ def paper(**overrides: Any) -> Stage3Config:
     64 evaluation matches of 90 s, LSTM agents with the MPOConfig defaults."""
     kw: dict[str, Any] = dict(
         walker="humanoid", team_size=2, population=16, minutes=6 * 7 * 24 * 60.0,
-        train_time_limit=45.0, eval_time_limit=90.0, eval_matches=64,
+        train_time_limit=TRAINING_TIME_LIMIT, eval_time_limit=EVALUATION_TIME_LIMIT,
+        eval_matches=64,
         eval_every_steps=50_000_000, eligible_steps=100_000_000, mpo={},
     )
     kw.update(overrides)
