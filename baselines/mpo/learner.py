@@ -74,9 +74,11 @@ class Learner:
         self.target_policy = copy.deepcopy(self.policy).requires_grad_(False)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         self.duals = DualVariables(action_dim, config)
-        self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=config.policy_lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
-        self.dual_opt = torch.optim.Adam(self.duals.parameters(), lr=config.dual_lr)
+        self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=config.policy_lr,
+                                           foreach=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr,
+                                           foreach=True)
+        self.dual_opt = torch.optim.Adam(self.duals.parameters(), lr=config.dual_lr, foreach=True)
         self.gammas = torch.tensor([c.gamma for c in config.channels], dtype=torch.float32)
         self.alphas = torch.tensor([c.alpha for c in config.channels], dtype=torch.float32)
         self.priors = list(priors)
@@ -158,8 +160,8 @@ class Learner:
         for opt in (self.policy_opt, self.critic_opt, self.dual_opt):
             opt.zero_grad(set_to_none=True)
         loss.backward()
-        nn.utils.clip_grad_norm_(self.policy.parameters(), cfg.grad_norm_clip)
-        nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.grad_norm_clip)
+        nn.utils.clip_grad_norm_(self.policy.parameters(), cfg.grad_norm_clip, foreach=True)
+        nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.grad_norm_clip, foreach=True)
         for opt in (self.policy_opt, self.critic_opt, self.dual_opt):
             opt.step()
         self.duals.clamp_()
