@@ -138,13 +138,16 @@ class PBTConfig:
 
 
 def football_hyper_specs(channels: Sequence[Any], num_priors: int = 0,
-                         mutation_scale: float = 0.2) -> tuple[HyperSpec, ...]:
+                         mutation_scale: float = 0.2,
+                         lr_range: tuple[float, float] = (1e-4, 1e-3)) -> tuple[HyperSpec, ...]:
     """``theta^h`` of Sec. 3.4: per-channel alpha and gamma, beta_1..k, lambda, learning rates.
 
     Channels are ``baselines.mpo.RewardChannel``; each alpha starts within a factor 2 of the
-    channel's default and each gamma within a factor 2 of its horizon. The paper tunes these
-    by PBT without publishing the distributions; the ranges here are this project's choice.
+    channel's default and each gamma within a factor 2 of its horizon; both learning rates
+    start log-uniform in ``lr_range``. The paper tunes these by PBT without publishing the
+    distributions; the ranges here are this project's choice.
     """
+    lr_low, lr_high = lr_range
     specs: list[HyperSpec] = []
     for ch in channels:
         a = float(ch.alpha)
@@ -158,8 +161,8 @@ def football_hyper_specs(channels: Sequence[Any], num_priors: int = 0,
         specs.append(HyperSpec(f"beta/{i}", 0.5, 2.0, 1e-3, 1e3, "log", mutation_scale))
     if num_priors:
         specs.append(HyperSpec("lambda", 1e-3, 1e-1, 1e-5, 10.0, "log", mutation_scale))
-    specs.append(HyperSpec("policy_lr", 1e-4, 1e-3, 1e-5, 1e-2, "log", mutation_scale))
-    specs.append(HyperSpec("critic_lr", 1e-4, 1e-3, 1e-5, 1e-2, "log", mutation_scale))
+    for name in ("policy_lr", "critic_lr"):
+        specs.append(HyperSpec(name, lr_low, lr_high, 1e-5, 1e-2, "log", mutation_scale))
     return tuple(specs)
 
 

@@ -70,6 +70,10 @@ class Stage3Config:
     mutation_scale: float = 0.2
     crossover_rate: float = 0.5
     mutation_rate: float = 0.5
+    lr_range: tuple[float, float] = (1e-4, 1e-3)  # initial policy / critic learning rates
+    # Starting weights alpha of named reward channels, replacing the ablation's defaults
+    # (PBT then samples within a factor 2 and mutates them).
+    channel_alphas: dict[str, float] = field(default_factory=dict)
     mpo: dict[str, Any] = field(default_factory=dict)
 
     # --- Priors and generations (Sec. 3.4, 4.1).
@@ -87,10 +91,19 @@ class Stage3Config:
             raise ValueError(f"walker must be 'boxhead' or 'humanoid', got {self.walker!r}")
         self.evaluators = tuple(self.evaluators)
         self.priors = tuple(self.priors)
+        self.lr_range = (float(self.lr_range[0]), float(self.lr_range[1]))
+        names = {c.name for c in ABLATIONS[self.ablation]["channels"]}
+        unknown = sorted(set(self.channel_alphas) - names)
+        if unknown:
+            raise ValueError(f"channel_alphas names channels {unknown} that the "
+                             f"{self.ablation!r} ablation does not use; it has {sorted(names)}")
+        if any(not a > 0 for a in self.channel_alphas.values()):
+            raise ValueError(f"channel_alphas must be positive, got {self.channel_alphas}")
 
     @property
     def channels(self) -> tuple[RewardChannel, ...]:
-        return tuple(ABLATIONS[self.ablation]["channels"])
+        return tuple(dataclasses.replace(c, alpha=float(self.channel_alphas.get(c.name, c.alpha)))
+                     for c in ABLATIONS[self.ablation]["channels"])
 
     @property
     def use_priors(self) -> bool:
@@ -101,7 +114,7 @@ class Stage3Config:
 
     def pbt(self) -> PBTConfig:
         return PBTConfig(specs=football_hyper_specs(self.channels, self.num_priors(),
-                                                    self.mutation_scale),
+                                                    self.mutation_scale, self.lr_range),
                          eligible_steps=self.eligible_steps, crossover_rate=self.crossover_rate,
                          mutation_rate=self.mutation_rate)
 
@@ -127,7 +140,7 @@ BOXHEAD_MPO: dict[str, Any] = dict(
     player_encoder_sizes=(32,), attention_heads=2, attention_dim=16, sequence_length=5,
     sequence_period=4, batch_size=32, replay_ratio=32.0, min_replay_size=2_000,
     replay_capacity=20_000, policy_lr=3e-4, critic_lr=3e-4, target_update_period=50,
-    epsilon_mean=1e-2, epsilon_stddev=1e-4, num_samples=10, init_temperature=1.0,
+    epsilon_mean=5e-2, epsilon_stddev=1e-4, num_samples=10, init_temperature=1.0,
 )
 
 #: Smallest networks and batches (CI).
@@ -150,10 +163,20 @@ def tiny(**overrides: Any) -> Stage3Config:
 
 
 def boxhead(**overrides: Any) -> Stage3Config:
-    """Default: a BoxHead 1v1 population of 4 on 2 CPUs (short matches, small networks)."""
+    """Default: a BoxHead 1v1 population of 4 on 2 CPUs (short matches, small networks).
+
+    The dense shaping channels start at weight 1 (not football's 0.01), learning rates at
+    5e-4..2e-3 and the mean trust region at 0.05: measured on one agent trained against the
+    random evaluator for 6 minutes, the football defaults (0.01, 1e-4..1e-3, 0.01) moved it
+    *away* from the ball for 25k env steps (closest-velocity-to-ball return -80 to -260 per
+    15 s match: the two sparse channels' untrained critic heads, weighted 1, outweigh the
+    shaping heads), while these settings reached +780 within 22k steps.
+    """
     kw: dict[str, Any] = dict(
-        train_time_limit=15.0, eval_time_limit=15.0, eval_matches=8, eval_every_steps=20_000,
-        eligible_steps=40_000, mpo=dict(BOXHEAD_MPO),
+        train_time_limit=15.0, eval_time_limit=30.0, eval_matches=8, eval_every_steps=60_000,
+        eligible_steps=40_000, lr_range=(5e-4, 2e-3),
+        channel_alphas={"closest_velocity_to_ball": 1.0, "velocity_ball_to_goal": 1.0},
+        mpo=dict(BOXHEAD_MPO),
     )
     kw.update(overrides)
     return Stage3Config(**kw)
