@@ -175,6 +175,10 @@ class LeagueAgent:
         self.rng.bit_generator.state = json.loads(state["rng"])
         self.actor.generator.set_state(state["actor_rng"])
 
+    def ping(self) -> bool:
+        """Liveness check of a remote (Ray) agent."""
+        return True
+
     def save(self, path: str | Path, with_replay: bool = True) -> None:
         with atomic_path(path) as tmp:
             torch.save(self.state_dict(with_replay), tmp)

@@ -24,7 +24,11 @@ exported policy file) (and TensorBoard events under ``tb/`` if tensorboard is in
 
 What a kill loses: the round in flight (its matches and updates) and everything since the last
 checkpoint (``checkpoint_every_matches``, default every round). Ray actors' own torch RNG
-streams are not checkpointed, so a resumed Ray run is not bit-identical.
+streams are not checkpointed, so a resumed Ray run is not bit-identical. With
+``--backend ray`` a match worker that dies is replaced and its matches replayed; a learner
+that dies is restarted from its file of the last checkpoint (losing its updates and replay
+since then); both are counted in ``summary.json`` (``workers_replaced``,
+``learners_replaced``).
 """
 
 from __future__ import annotations
@@ -148,11 +152,8 @@ class Stage3Run:
         self.rng = np.random.default_rng(config.seed)
         torch.manual_seed(config.seed)
         self.thetas = [sample_hyperparameters(self.pbt, self.rng) for _ in self.names]
-        priors = self._priors()
-        self.agents = [self.backend.create(LeagueAgent, name, self.observation_space,
-                                           self.action_space, self.mpo, theta, priors,
-                                           config.seed * 1000 + i)
-                       for i, (name, theta) in enumerate(zip(self.names, self.thetas))]
+        self.prior_policies = self._priors()
+        self.agents = [self._new_agent(k) for k in range(config.population)]
         self.workers = [self._new_worker(k) for k in range(max(1, num_workers))]
         self.payoff = PayoffTable(config.population, config.payoff_decay)
         self.elo = EloTable(config.elo_k, anchors=["random"])
@@ -160,7 +161,8 @@ class Stage3Run:
                                                     available_evaluators(config.walker))}
         self.counters = {"env_steps": 0, "matches": 0, "rounds": 0, "steps_since_evolution": 0,
                          "evaluations": 0, "last_eval_steps": -1, "elapsed_s": 0.0,
-                         "checkpoints": 0, "workers_replaced": 0, "snapshots": 0}
+                         "checkpoints": 0, "workers_replaced": 0, "learners_replaced": 0,
+                         "snapshots": 0}
         self.logs: dict[str, list[dict[str, Any]]] = {
             "elo": [], "fitness": [], "evolution": [], "metrics": []}
         self.agent_files: list[str] = []
@@ -182,11 +184,42 @@ class Stage3Run:
     def _new_worker(self, k: int) -> Any:
         return self.backend.create(MatchWorker, self.env_fn, self.config.seed + 7919 * (k + 1))
 
+    def _new_agent(self, k: int) -> Any:
+        return self.backend.create(LeagueAgent, self.names[k], self.observation_space,
+                                   self.action_space, self.mpo, self.thetas[k],
+                                   self.prior_policies, self.config.seed * 1000 + k)
+
     def _call(self, k: int, method: str, *args: Any) -> Any:
-        return self.backend.call(self.agents[k], method, *args)
+        return self._map_agents([(k, method, args)])[0]
 
     def _map_agents(self, calls: Sequence[tuple[int, str, tuple]]) -> list[Any]:
-        return self.backend.map([(self.agents[k], m, a) for k, m, a in calls])
+        """Runs calls on the agents (learners); a dead learner actor is replaced from its last
+        checkpoint (a fresh agent before the first) and the calls resubmitted (up to 3
+        times). Every agent method the orchestrator maps is safe to repeat."""
+        for attempt in range(4):
+            try:
+                return self.backend.map([(self.agents[k], m, a) for k, m, a in calls])
+            except Exception as error:  # noqa: BLE001 - re-raised unless a learner died
+                if attempt == 3 or not self.backend.is_failure(error):
+                    raise
+                self._replace_dead_agents()
+        raise AssertionError("unreachable")
+
+    def _replace_dead_agents(self) -> None:
+        """Learners whose actor died restart from ``agents/<name>.<n>.pt`` of the last
+        checkpoint: what they learned and stored since then is lost."""
+        for k, agent in enumerate(self.agents):
+            try:
+                self.backend.call(agent, "ping")
+            except Exception as error:  # noqa: BLE001
+                if not self.backend.is_failure(error):
+                    raise
+                self.agents[k] = self._new_agent(k)
+                if self.agent_files:
+                    path = str(self.workdir / "agents" / self.agent_files[k])
+                    self.backend.call(self.agents[k], "load", path)
+                    self.backend.call(self.agents[k], "set_hyperparameters", self.thetas[k])
+                self.counters["learners_replaced"] += 1
 
     def _map_workers(self, calls: Sequence[tuple[str, tuple]]) -> list[Any]:
         """Runs calls round-robin on the workers; a dead worker is replaced and its calls
@@ -447,6 +480,7 @@ class Stage3Run:
             "env_steps": c["env_steps"], "matches": c["matches"],
             "evaluations": c["evaluations"], "elapsed_s": round(c["elapsed_s"], 1),
             "workers_replaced": c["workers_replaced"],
+            "learners_replaced": c["learners_replaced"],
             "top3": [{"agent": n, "elo": round(r, 1)} for n, r in
                      top_k(self.elo.ratings, self.names, 3)],
             "fitness": dict(zip(self.names, np.round(fitness, 4).tolist())),
