@@ -1,44 +1,39 @@
-"""The minimal agent protocol the knowledge analyses use, and its MPO implementation.
+"""The analysed agent: any ``baselines.policy.Policy``.
 
-Paper Sections 5-6 analyse recurrent agents through three things: the action distribution
-after an observation history, the recurrent (LSTM) state, and the per-channel values. Any
-agent that offers these can be analysed (``docs/knowledge.md``)::
-
-    class AnalysisAgent(Protocol):
-        channels: tuple[str, ...]          # value channels ("scoring", ...), may be empty
-        def initial_state(self, batch_size, rng=None): ...   # rng given: a random state
-        def step(self, observations, state) -> PolicyStep: ...
-
-``observations`` is one football observation per batch row (a dict of arrays with a leading
-batch axis). A third-party policy that is just a function of the observation history plugs
-in with :class:`HistoryAgent`, one of ``baselines.policy``'s protocol (exported policies) with
-:class:`ProtocolAgent`; ``baselines.mpo`` checkpoints load as :class:`MPOAgent`
-(``load_agent``).
+Paper Sections 5-6 analyse an agent through three things: the action distribution after an
+observation history, its internal (LSTM) state and its per-channel values. These are the
+policy protocol's ``distribution`` and its optional ``representation`` and ``channels`` /
+``values`` (``baselines.policy``, "The policy protocol"; ``docs/knowledge.md``). :func:`step`
+reads all three into one :class:`PolicyStep`; :func:`initial_state` gives the kick-off state
+or a random one. Two implementations live here: :class:`HistoryPolicy` (a third-party
+function of the observation history) and :class:`MPOPolicy` (a ``baselines.mpo`` policy with
+its multi-channel critic; torch). ``baselines.analysis.loading`` turns command-line specs
+(Stage 3 runs, checkpoints, policy files) into policies.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
+from baselines.policy import ActionDistribution, Policy
+
 Observation = dict[str, np.ndarray]
+State = tuple[Any, ...]
 
 
 @dataclass(frozen=True)
 class PolicyStep:
-    """One step of an agent for a batch of ``B`` observations.
+    """What the analyses read of one step of a policy on a batch of ``B`` observations.
 
     Attributes:
       mean, std: (B, A) diagonal Gaussian action distribution (the policy's own action space).
-      state: the next recurrent state (opaque; ``()`` for a feed-forward agent).
-      core: (B, D) internal state to probe (an LSTM's concatenated (h, c) after this step), or
-        None when the agent has none.
-      values: (B, K) per-channel values in ``agent.channels`` order, or None.
+      state: the next state (``()`` for a feed-forward policy).
+      core: (B, D) internal state to probe (``representation``), or None when there is none.
+      values: (B, K) per-channel values in ``value_channels(policy)`` order, or None.
     """
 
     mean: np.ndarray
@@ -48,14 +43,54 @@ class PolicyStep:
     values: np.ndarray | None = None
 
 
-class AnalysisAgent(Protocol):
-    channels: tuple[str, ...]
+def value_channels(policy: Policy) -> tuple[str, ...]:
+    """The policy's value channels: its ``channels`` when it has ``values``, else ``()``."""
+    if not callable(getattr(policy, "values", None)):
+        return ()
+    return tuple(getattr(policy, "channels", ()))
 
-    def initial_state(self, batch_size: int, rng: np.random.Generator | None = None) -> Any:
-        """The state at a kick-off; with ``rng`` a random state (paper Sec. 5, CPD footnote)."""
 
-    def step(self, observations: Observation, state: Any) -> PolicyStep:
-        """Action distribution (and core state, values) after one more observation."""
+def initial_state(policy: Policy, batch_size: int, rng: np.random.Generator | None = None,
+                  scale: float = 1.0) -> State:
+    """The kick-off state for ``batch_size`` players; with ``rng`` every state array drawn
+    uniformly in ``+-scale`` instead (the CPD footnote's random recurrent state)."""
+    try:
+        zero = tuple(policy.initial_state(batch_size))
+    except TypeError:  # an initial_state() without a batch size: one state, repeated
+        zero = tuple(np.repeat(np.asarray(z)[None], batch_size, 0)
+                     for z in policy.initial_state())
+    if rng is None:
+        return zero
+    return tuple(rng.uniform(-scale, scale, z.shape).astype(np.float32)
+                 if isinstance(z, np.ndarray) else z for z in zero)
+
+
+def representation_label(policy: Policy) -> str:
+    """How the reports name what the knowledge probes read: ``"recurrent state"``,
+    ``"torso output"`` (a feed-forward policy's ``representation``) or ``"none"``."""
+    if len(initial_state(policy, 1)):
+        return "recurrent state"
+    return "torso output" if callable(getattr(policy, "representation", None)) else "none"
+
+
+def step(policy: Policy, observations: Observation, state: State) -> PolicyStep:
+    """One step of ``policy`` on batched ``observations``: the distribution, the internal
+    state (``representation``; else a recurrent state of arrays, concatenated) and the
+    per-channel values (``values``), each where the policy has it."""
+    dist, nxt = policy.distribution(observations, state)
+    mean, std = np.asarray(dist.mean, np.float64), np.asarray(dist.std, np.float64)
+    b = len(mean)
+    core = None
+    if callable(getattr(policy, "representation", None)):
+        core = np.asarray(policy.representation(observations, state), np.float64).reshape(b, -1)
+    elif nxt and all(isinstance(x, np.ndarray) for x in nxt):
+        core = np.concatenate([np.asarray(x, np.float64).reshape(b, -1) for x in nxt], 1)
+    values = None
+    channels = value_channels(policy)
+    if channels:
+        table = policy.values(observations, state)
+        values = np.stack([np.asarray(table[c], np.float64).reshape(b) for c in channels], 1)
+    return PolicyStep(mean, std, tuple(nxt), core, values)
 
 
 def gaussian_kl(mean_p: np.ndarray, std_p: np.ndarray, mean_q: np.ndarray,
@@ -82,13 +117,14 @@ def flatten_observation(observations: Observation, keys: Sequence[str] | None = 
                            for k in keys], axis=1)
 
 
-class HistoryAgent:
-    """A third-party policy given as a function of the observation history.
+class HistoryPolicy:
+    """A third-party policy given as a function of the observation history (a ``Policy``).
 
     ``fn(history)`` receives the list of batched observations since the kick-off (oldest
     first, at most ``history`` of them) and returns ``(mean, std)`` or ``(mean, std, values)``
-    with ``values`` (B, K) in ``channels`` order. The core state it exposes to the probes is
-    None (the analyses that need one say so).
+    with ``values`` (B, K) in ``channels`` order; with ``channels`` the policy has
+    ``values``. It has no ``representation`` (its state is the observation history), so the
+    knowledge probes refuse it.
     """
 
     def __init__(self, fn: Callable[[list[Observation]], tuple], history: int = 1,
@@ -97,72 +133,43 @@ class HistoryAgent:
             raise ValueError(f"history must be at least one observation, got {history}")
         self.fn, self.history, self.channels = fn, int(history), tuple(channels)
 
-    def initial_state(self, batch_size: int, rng: np.random.Generator | None = None) -> tuple:
+    def initial_state(self, batch_size: int = 1) -> tuple:
         return ()
 
-    def step(self, observations: Observation, state: tuple) -> PolicyStep:
-        hist = [*state, observations][-self.history:]
-        out = self.fn(list(hist))
-        mean, std = np.asarray(out[0], np.float64), np.asarray(out[1], np.float64)
-        values = np.asarray(out[2], np.float64) if len(out) > 2 and out[2] is not None else None
-        return PolicyStep(mean, std, tuple(hist), None, values)
+    def _call(self, observation: Observation, state: tuple) -> tuple[tuple, tuple]:
+        hist = (*state, observation)[-self.history:]
+        return self.fn(list(hist)), hist
+
+    def distribution(self, observation: Observation, state: tuple
+                     ) -> tuple[ActionDistribution, tuple]:
+        out, hist = self._call(observation, state)
+        return ActionDistribution(np.asarray(out[0], np.float64),
+                                  np.asarray(out[1], np.float64)), hist
+
+    def values(self, observation: Observation, state: tuple) -> dict[str, np.ndarray]:
+        out, _ = self._call(observation, state)
+        if len(out) < 3 or out[2] is None:
+            raise ValueError(f"channels {self.channels} given, but fn returned no values")
+        values = np.asarray(out[2], np.float64)
+        return {c: values[:, k] for k, c in enumerate(self.channels)}
 
 
-class ProtocolAgent:
-    """A ``baselines.policy.Policy`` (contract 4's minimal protocol: ``initial_state()``,
-    ``distribution(observation, state) -> (ActionDistribution, state)``, optionally
-    ``values(observation, state) -> {channel: value}``) behind :class:`AnalysisAgent`.
+class MPOPolicy:
+    """A ``baselines.mpo`` policy network, and its multi-channel critic when given, as a
+    ``Policy`` with ``representation`` and (with a critic) ``channels`` / ``values``.
 
-    Exported policies (``baselines.policy.load_policy``) load as this. The core state is the
-    policy's recurrent state after the step, concatenated (None for a feed-forward policy); a
-    random initial state draws every state array uniformly in +-``random_state_scale``.
-    """
-
-    def __init__(self, policy: Any, channels: Sequence[str] = (),
-                 random_state_scale: float = 1.0) -> None:
-        self.policy = policy
-        has_values = callable(getattr(policy, "values", None))
-        self.channels = tuple(channels or getattr(policy, "channels", ())) if has_values else ()
-        self.random_state_scale = float(random_state_scale)
-
-    def initial_state(self, batch_size: int, rng: np.random.Generator | None = None) -> tuple:
-        try:
-            zero = tuple(self.policy.initial_state(batch_size))
-        except TypeError:  # the protocol's initial_state() takes no batch size
-            zero = tuple(np.repeat(np.asarray(z)[None], batch_size, 0)
-                         for z in self.policy.initial_state())
-        if rng is None:
-            return zero
-        s = self.random_state_scale
-        return tuple(rng.uniform(-s, s, np.shape(z)).astype(np.float32) for z in zero)
-
-    def step(self, observations: Observation, state: tuple) -> PolicyStep:
-        dist, nxt = self.policy.distribution(observations, state)
-        b = len(np.asarray(dist.mean))
-        core = (np.concatenate([np.asarray(x, np.float64).reshape(b, -1) for x in nxt], 1)
-                if nxt else None)
-        values = None
-        if self.channels:
-            table = self.policy.values(observations, state)
-            values = np.stack([np.asarray(table[c], np.float64).reshape(b)
-                               for c in self.channels], 1)
-        return PolicyStep(np.asarray(dist.mean, np.float64), np.asarray(dist.std, np.float64),
-                          tuple(nxt), core, values)
-
-
-class MPOAgent:
-    """A ``baselines.mpo`` policy (and its multi-channel critic) behind :class:`AnalysisAgent`.
-
-    The core state is the policy LSTM's (h, c) after the step (the encoder output for a
-    feed-forward policy). Values are the critic's per-channel ``Q_l(h_t, a)`` averaged over
-    ``value_samples`` actions ``a ~ pi(.|h_t)`` (appendix "Probe Tasks": ``Q_scoring(s_0, a_0)``
-    with ``a_0 ~ pi``), drawn from a generator seeded with ``seed`` so repeated calls agree.
-    ``random_state_scale``: a random initial state draws (h, c) uniformly in +-scale.
+    The state is the policy LSTM's ``(h, c)`` followed by the critic LSTM's, as NumPy arrays
+    (``()`` for feed-forward networks). ``representation`` is the policy LSTM's ``(h, c)``
+    after the step; for a feed-forward network the torso output, the policy head's input
+    (where the LSTM sits in a recurrent agent). ``values`` are the critic's per-channel
+    ``Q_l(h_t, a)`` averaged over ``value_samples`` actions ``a ~ pi(.|h_t)`` (appendix
+    "Probe Tasks": ``Q_scoring(s_0, a_0)`` with ``a_0 ~ pi``), drawn from a generator seeded
+    with ``seed`` so repeated calls agree. ``channel_weights`` are the channels' ``alpha_l``.
     """
 
     def __init__(self, policy: Any, critic: Any | None = None, channels: Sequence[str] = (),
                  channel_weights: Sequence[float] | None = None, value_samples: int = 8,
-                 random_state_scale: float = 1.0, seed: int = 0) -> None:
+                 seed: int = 0) -> None:
         import torch
 
         self.torch = torch
@@ -172,19 +179,20 @@ class MPOAgent:
         self.channel_weights = np.asarray(channel_weights if channel_weights is not None
                                           else np.ones(len(self.channels)), np.float64)
         self.value_samples = int(value_samples)
-        self.random_state_scale = float(random_state_scale)
         self.seed = int(seed)
+        self._split = len(policy.initial_state(1))
 
     @classmethod
     def from_config(cls, observation_space: Any, action_space: Any, config: Any,
-                    state: dict[str, Any] | None = None, **kwargs: Any) -> MPOAgent:
+                    state: dict[str, Any] | None = None, **kwargs: Any) -> MPOPolicy:
         """Networks built from an ``MPOConfig`` (freshly initialised unless ``state`` holds a
         learner's ``policy`` / ``critic`` state dicts)."""
+        from baselines.mpo.actor import is_bounded
         from baselines.mpo.networks import CriticNetwork, PolicyNetwork
 
-        action_dim = int(np.prod(action_space.shape))
-        policy = PolicyNetwork(observation_space, action_dim, config)
-        critic = CriticNetwork(observation_space, action_dim, config)
+        action_dim, bounded = int(np.prod(action_space.shape)), is_bounded(action_space)
+        policy = PolicyNetwork(observation_space, action_dim, config, bounded=bounded)
+        critic = CriticNetwork(observation_space, action_dim, config, bounded=bounded)
         if state is not None:
             policy.load_state_dict(state["policy"])
             if "critic" in state:
@@ -192,116 +200,57 @@ class MPOAgent:
         return cls(policy, critic, [c.name for c in config.channels],
                    [c.alpha for c in config.channels], **kwargs)
 
-    def _random(self, batch_size: int, rng: np.random.Generator, net: Any) -> tuple:
-        zero = net.initial_state(batch_size)
-        s = self.random_state_scale
-        return tuple(self.torch.as_tensor(rng.uniform(-s, s, tuple(z.shape)),
-                                          dtype=self.torch.float32) for z in zero)
-
-    def initial_state(self, batch_size: int, rng: np.random.Generator | None = None) -> tuple:
+    def initial_state(self, batch_size: int = 1) -> State:
         nets = [self.policy] + ([self.critic] if self.critic is not None else [])
-        if rng is None:
-            return tuple(net.initial_state(batch_size) for net in nets)
-        return tuple(self._random(batch_size, rng, net) for net in nets)
+        return tuple(z.numpy() for net in nets for z in net.initial_state(batch_size))
 
-    def step(self, observations: Observation, state: tuple) -> PolicyStep:
+    # ------------------------------------------------------------------ internals
+    def _inputs(self, observation: Any, state: State) -> tuple[Any, tuple, tuple, bool]:
+        """Time-major ``[1, B, ...]`` tensors, the policy and critic states, batched?"""
         from baselines.mpo.networks import map_obs, obs_to_torch
 
-        torch = self.torch
-        obs = map_obs(obs_to_torch(observations), lambda x: x.unsqueeze(0))
-        with torch.no_grad():
-            mean, std, p_state = self.policy(obs, state[0])
+        enc = self.policy.torso.encoder
+        if enc.is_dict:
+            key = next(iter(enc.shapes))
+            batched = np.ndim(observation[key]) > len(enc.shapes[key])
+        else:
+            batched = np.ndim(observation) > len(enc.box_shape)
+        obs = map_obs(obs_to_torch(observation),
+                      lambda x: x[None] if batched else x[None, None])
+        tensors = tuple(self.torch.as_tensor(np.asarray(s), dtype=self.torch.float32)
+                        for s in state)
+        return obs, tensors[:self._split], tensors[self._split:], batched
+
+    # ------------------------------------------------------------------ the protocol
+    def distribution(self, observation: Any, state: State) -> tuple[ActionDistribution, State]:
+        obs, p_state, c_state, batched = self._inputs(observation, state)
+        with self.torch.no_grad():
+            mean, std, p_state = self.policy(obs, p_state)
+            if self.critic is not None and c_state:
+                _, c_state = self.critic.embed(obs, c_state)
+        mean, std = mean[0].numpy(), std[0].numpy()
+        nxt = tuple(s.numpy() for s in (*p_state, *c_state))
+        if not batched:
             mean, std = mean[0], std[0]
-            if p_state:
-                core = torch.cat(p_state, dim=-1).numpy()
-            else:
-                core = self.policy.torso.encoder(map_obs(obs, lambda x: x[0])).numpy()
-            values, new_state = None, (p_state,)
-            if self.critic is not None:
-                emb, c_state = self.critic.embed(obs, state[1])
-                gen = torch.Generator().manual_seed(self.seed)
-                eps = torch.randn((self.value_samples, *mean.shape), generator=gen)
-                q = self.critic.q(emb[0], mean + std * eps)  # [S, B, K]
-                values = q.mean(0).numpy().astype(np.float64)
-                new_state = (p_state, c_state)
-        return PolicyStep(mean.numpy().astype(np.float64), std.numpy().astype(np.float64),
-                          new_state, core.astype(np.float64), values)
+        return ActionDistribution(mean, std), nxt
 
+    def representation(self, observation: Any, state: State) -> np.ndarray:
+        obs, p_state, _, _ = self._inputs(observation, state)
+        with self.torch.no_grad():
+            z, p_state = self.policy.torso(obs, p_state)
+        out = self.torch.cat(p_state, dim=-1) if p_state else z[0]
+        return out.numpy()
 
-#: Globals a Trainer checkpoint may hold besides tensors (NumPy arrays of its replay).
-_NUMPY_GLOBALS = ("numpy.ndarray", "numpy.dtype", "numpy._core.multiarray._reconstruct",
-                  "numpy.core.multiarray._reconstruct")
-
-
-def _load_checkpoint(path: Path) -> dict[str, Any]:
-    """``torch.load(weights_only=True)``, allowing only NumPy's array globals."""
-    import torch
-
-    unsafe = torch.serialization.get_unsafe_globals_in_checkpoint(path)
-    bad = [g for g in unsafe if g not in _NUMPY_GLOBALS and not g.startswith("numpy.dtypes.")]
-    if bad:
-        raise ValueError(f"{path}: checkpoint holds objects other than tensors and NumPy "
-                         f"arrays ({bad}); expected a baselines.mpo Trainer checkpoint")
-    allowed: list[Any] = [getattr(np.dtypes, n) for n in dir(np.dtypes) if n.endswith("DType")]
-    for name in unsafe:
-        module, _, attr = name.rpartition(".")
-        allowed.append(getattr(importlib.import_module(module), attr))
-    with torch.serialization.safe_globals(allowed):
-        return torch.load(path, weights_only=True, map_location="cpu")
-
-
-def fresh_mpo_config(observation_space: Any, seed: int = 0) -> Any:
-    """The small LSTM football configuration used for freshly initialised agents."""
-    from baselines.mpo.football import FOOTBALL_CHANNELS, football_observation_spec
-    from baselines.mpo.presets import smoke_config
-
-    return smoke_config(observation_spec=football_observation_spec(observation_space),
-                        channels=FOOTBALL_CHANNELS, use_lstm=True, seed=seed)
-
-
-def load_agent(spec: str, observation_space: Any, action_space: Any) -> AnalysisAgent:
-    """An agent from a command-line ``spec``:
-
-    * ``init`` or ``init:SEED``: a freshly initialised ``baselines.mpo`` LSTM agent
-      (``fresh_mpo_config``), for smoke runs;
-    * a ``baselines.mpo`` Trainer checkpoint (``checkpoint.pt`` or the folder holding it);
-    * an exported policy (``NAME.json`` / ``NAME.safetensors``, contract 4), loaded with
-      ``baselines.policy.load_policy`` as a :class:`ProtocolAgent` (no values: it carries no
-      critic);
-    * ``package.module:factory``: ``factory(observation_space, action_space)`` returns any
-      :class:`AnalysisAgent` (third-party agents).
-    """
-    from baselines.common.extras import require
-
-    if spec == "init" or spec.startswith("init:"):
-        require("torch", "to build a baselines.mpo agent")
-        import torch
-
-        seed = int(spec.partition(":")[2] or 0)
-        torch.manual_seed(seed)
-        return MPOAgent.from_config(observation_space, action_space,
-                                    fresh_mpo_config(observation_space, seed), seed=seed)
-    path = Path(spec)
-    if path.suffix in (".json", ".safetensors") and path.is_file():
-        from baselines.policy import load_policy
-
-        return ProtocolAgent(load_policy(path))
-    if path.is_dir():
-        path = path / "checkpoint.pt"
-    if path.is_file():
-        require("torch", "to load a baselines.mpo checkpoint")
-        from baselines.mpo.config import MPOConfig
-
-        ckpt = _load_checkpoint(path)
-        if "config" not in ckpt or "learner" not in ckpt:
-            raise ValueError(f"{path}: expected a baselines.mpo Trainer checkpoint with "
-                             f"'config' and 'learner', got keys {sorted(ckpt)}")
-        return MPOAgent.from_config(observation_space, action_space,
-                                    MPOConfig.from_dict(ckpt["config"]), ckpt["learner"])
-    module, sep, attr = spec.partition(":")
-    if sep and module and attr:
-        factory = getattr(importlib.import_module(module), attr)
-        return factory(observation_space, action_space)
-    raise ValueError(f"agent {spec!r}: expected 'init[:SEED]', a baselines.mpo checkpoint "
-                     "(file or folder), an exported policy (.json / .safetensors) or "
-                     "'package.module:factory'")
+    def values(self, observation: Any, state: State) -> dict[str, np.ndarray]:
+        if self.critic is None:
+            raise ValueError("this MPOPolicy has no critic, so no values")
+        torch = self.torch
+        obs, p_state, c_state, _ = self._inputs(observation, state)
+        with torch.no_grad():
+            mean, std, _ = self.policy(obs, p_state)
+            emb, _ = self.critic.embed(obs, c_state)
+            gen = torch.Generator().manual_seed(self.seed)
+            eps = torch.randn((self.value_samples, *mean[0].shape), generator=gen)
+            q = self.critic.q(emb[0], mean[0] + std[0] * eps).mean(0)  # [B, K]
+        q = q.numpy().astype(np.float64)
+        return {c: q[:, k] for k, c in enumerate(self.channels)}

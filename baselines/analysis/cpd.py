@@ -5,8 +5,9 @@
 ``s_b`` is a kick-off state, ``s_b'`` the same state with object ``b`` (the ball, a teammate,
 an opponent) re-placed uniformly at random on the pitch. Both are measured at the first step
 of the game with the agent's recurrent state drawn at random (the same draw for ``s_b`` and
-all its ``s_b'``), so the policies are comparable (the paper's footnote). Placement goes
-through ``reset(options=...)`` (``placement.reset_placed``).
+all its ``s_b'``), so the policies are comparable (the paper's footnote; a feed-forward agent
+has no state to draw). Placement goes through ``reset(options=...)``
+(``placement.reset_placed``).
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from baselines.analysis.agent import AnalysisAgent, gaussian_kl, stack_observations
+from baselines.analysis.agent import gaussian_kl, initial_state, stack_observations
 from baselines.analysis.outputs import (
+    agent_line,
     bar,
     figure_path,
     markdown_table,
@@ -27,6 +29,7 @@ from baselines.analysis.outputs import (
     write_analysis,
 )
 from baselines.analysis.placement import pitch_half_extents, reset_placed
+from baselines.policy import Policy
 
 #: Re-placed objects keep at least this distance (m) to every other object.
 MIN_GAP = 1.0
@@ -40,6 +43,7 @@ class CPDResult:
     entities: tuple[str, ...]  # "ball", then players by agent name
     roles: tuple[str, ...]  # "ball", "teammate" or "opponent" per entity
     kl: np.ndarray  # (E, S, K) KL per entity, state, re-placement
+    recurrent: bool = True  # the policy has a state (drawn at random per kick-off)
 
     def per_state(self) -> np.ndarray:
         """(E, S) CPD of each entity at each state (mean over re-placements)."""
@@ -73,7 +77,7 @@ def _sample_free(rng: np.random.Generator, half: tuple[float, float], others: np
     raise RuntimeError("no free spot on the pitch for a re-placed object")
 
 
-def counterfactual_policy_divergence(env: Any, agent: AnalysisAgent, player: str = "home_0",
+def counterfactual_policy_divergence(env: Any, agent: Policy, player: str = "home_0",
                                      states: int = 32, replacements: int = 8, seed: int = 0,
                                      margin: float = 0.5, show_progress: bool = True
                                      ) -> CPDResult:
@@ -95,13 +99,14 @@ def counterfactual_policy_divergence(env: Any, agent: AnalysisAgent, player: str
     roles = ("ball", *["teammate" if team[i] == team[me] else "opponent" for i in others])
     rng = np.random.default_rng(seed)
     kl = np.zeros((len(entities), states, replacements))
+    recurrent = len(initial_state(agent, 1)) > 0
     for s in bar(range(states), desc="cpd", unit="state", show=show_progress):
         ep_seed = seed * 100_000 + s
         obs, _ = env.reset(seed=ep_seed)
         base = env.match_state()
         half = pitch_half_extents(env)
-        state = agent.initial_state(1, rng)
-        ref = agent.step(stack_observations([obs[player]]), state)
+        state = initial_state(agent, 1, rng)
+        ref, _ = agent.distribution(stack_observations([obs[player]]), state)
         ball = np.asarray(base["ball_pos"], float)
         players = np.asarray(base["player_pos"], float)[:, :2]
         for e, name in enumerate(entities):
@@ -115,9 +120,9 @@ def counterfactual_policy_divergence(env: Any, agent: AnalysisAgent, player: str
                     pos = players.copy()
                     pos[i] = _sample_free(rng, half, rest, margin)
                     placed = reset_placed(env, ep_seed, player_pos=pos)
-                out = agent.step(stack_observations([placed[player]]), state)
+                out, _ = agent.distribution(stack_observations([placed[player]]), state)
                 kl[e, s, k] = float(gaussian_kl(out.mean, out.std, ref.mean, ref.std)[0])
-    return CPDResult(player, entities, roles, kl)
+    return CPDResult(player, entities, roles, kl, recurrent)
 
 
 def plot_cpd(result: CPDResult, path: Path) -> Path:
@@ -147,11 +152,13 @@ def write_cpd(result: CPDResult, out_dir: str | Path, meta: dict[str, Any]) -> P
              f"{ball / v['mean']:.3g}" if v["mean"] > 0 else "inf"]
             for name, v in summary.items()]
     figure = plot_cpd(result, figure_path(out_dir, "cpd"))
+    state = ("with a random recurrent state" if result.recurrent
+             else "(a feed-forward policy: no recurrent state)")
     md = "\n".join([
-        "# Counterfactual policy divergence", "",
+        "# Counterfactual policy divergence", "", *agent_line(meta),
         f"Player {result.player}; {result.kl.shape[1]} kick-off states, "
         f"{result.kl.shape[2]} re-placements per object and state; first step of the game "
-        "with a random recurrent state (paper Section 5). KL(pi(.|s_b') || pi(.|s_b)) in "
+        f"{state} (paper Section 5). KL(pi(.|s_b') || pi(.|s_b)) in "
         "nats, mean ± standard error over states.", "",
         markdown_table(["Object", "Role", "CPD", "ball CPD / CPD"], rows), "",
         f"![CPD]({figure.name})", ""])
@@ -163,13 +170,13 @@ def write_cpd(result: CPDResult, out_dir: str | Path, meta: dict[str, Any]) -> P
 
 def _run(args: argparse.Namespace) -> None:
     from baselines.analysis.recorder import env_config
-    from baselines.analysis.rollout import make_env, open_agent
+    from baselines.analysis.rollout import agent_meta, make_env, open_agent
 
     env = make_env(args)
     agent = open_agent(args.agent, env)
     result = counterfactual_policy_divergence(env, agent, args.player, args.states,
                                               args.replacements, args.seed)
-    print(write_cpd(result, args.out, {"agent": args.agent, "env": env_config(env)}))
+    print(write_cpd(result, args.out, {**agent_meta(args), "env": env_config(env)}))
 
 
 def register(subparsers: Any) -> None:

@@ -5,7 +5,9 @@ For every game feature of ``features.FEATURES`` three classifiers are compared:
 
 1. logistic regression on the raw observations, five consecutive frames concatenated (the
    paper's footnote: velocities and a short-term memory);
-2. logistic regression on the agent's internal (LSTM) state;
+2. logistic regression on the agent's internal state (the policy's ``representation``: the
+   LSTM state of a recurrent agent, as in the paper; the torso output, i.e. the policy head's
+   input, of a feed-forward one such as a BoxHead Stage 3 agent);
 3. a two-layer MLP on the internal state.
 
 Scores are balanced accuracies under repeated stratified 3-fold cross-validation (5
@@ -35,7 +37,14 @@ from baselines.analysis.features import (
     decision_tree_labels,
     game_features,
 )
-from baselines.analysis.outputs import bar, figure_path, markdown_table, save_figure, write_analysis
+from baselines.analysis.outputs import (
+    agent_line,
+    bar,
+    figure_path,
+    markdown_table,
+    save_figure,
+    write_analysis,
+)
 from baselines.analysis.rollout import Rollout
 from baselines.analysis.selectivity import UnitSelectivity, plot_selectivity, unit_selectivity
 
@@ -78,8 +87,8 @@ def build_dataset(rollouts: Sequence[Rollout], horizons: Sequence[int] = (),
     valid: dict[int, list[np.ndarray]] = {h: [] for h in horizons}
     for g, ro in enumerate(rollouts):
         if ro.core is None:
-            raise ValueError("the agent exposes no internal state (PolicyStep.core is None); "
-                             "the knowledge probes need one")
+            raise ValueError("the agent exposes no internal state (no representation, no "
+                             "recurrent state); the knowledge probes need one")
         f = game_features(ro.recording)
         lab = decision_tree_labels(f)
         players = list(ro.players)
@@ -236,7 +245,8 @@ def tsne_embeddings(data: Dataset, samples: int = 1500, seed: int = 0
     return embed(data.raw), embed(data.core), data.labels[idx]
 
 
-def plot_tsne(raw: np.ndarray, core: np.ndarray, labels: np.ndarray, path: Path) -> Path:
+def plot_tsne(raw: np.ndarray, core: np.ndarray, labels: np.ndarray, path: Path,
+              internal: str = "internal state") -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -245,7 +255,7 @@ def plot_tsne(raw: np.ndarray, core: np.ndarray, labels: np.ndarray, path: Path)
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
     cmap = plt.get_cmap("tab20")
     for ax, emb, title in ((axes[0], raw, "raw observations (5 frames)"),
-                           (axes[1], core, "internal (LSTM) states")):
+                           (axes[1], core, internal)):
         for k, name in enumerate(LABELS):
             hit = labels == k
             if hit.any():
@@ -279,15 +289,17 @@ def write_knowledge(data: Dataset, probes: dict[str, dict[str, Any]],
     srows = [[TITLES[n], s.unit, f"{s.accuracy:.3f}", f"{'>' if s.above else '<'} "
               f"{s.threshold:.3g}"] for n, s in best.items()]
     games = int(data.game.max()) + 1 if len(data.game) else 0
-    md = ["# Knowledge of the game state", "",
+    internal = meta.get("internal_state", "internal state")
+    md = ["# Knowledge of the game state", "", *agent_line(meta),
           f"{len(data.labels)} states of the analysed players from {games} game(s); "
-          f"internal state of {data.core.shape[1]} units, raw observation of "
+          f"internal state ({internal}) of {data.core.shape[1]} units, raw observation of "
           f"{data.raw.shape[1]} values ({FRAMES} frames). Balanced accuracy, mean ± std over "
           f"{FOLDS}-fold cross-validation repeated {REPEATS} times. Asterisks: two-sided "
           "paired t-test LR vs MLP on the internal state (*** p<.001, ** <.01, * <.05, . <.1); "
           "the last column compares LR on raw observations with LR on the internal state.", "",
-          markdown_table(["Game feature", "positives", "LR on raw obs.", "LR on LSTM state",
-                          "MLP on LSTM state", "p (LR vs MLP)", "p (raw vs LSTM)"], rows), "",
+          markdown_table(["Game feature", "positives", "LR on raw obs.", f"LR on {internal}",
+                          f"MLP on {internal}", "p (LR vs MLP)", "p (raw vs internal)"], rows),
+          "",
           "## Predicting future game features (LR on the internal state)", "",
           markdown_table(["horizon (steps)", "horizon (s)", "features", "mean accuracy"],
                          frows), "",
@@ -324,7 +336,8 @@ def analyse(rollouts: Sequence[Rollout], out_dir: str | Path, horizons: Sequence
     if tsne_samples > 0 and len(data.labels) > 10:
         emb = tsne_embeddings(data, tsne_samples, seed)
         figures["t-SNE coloured by the decision-tree labels"] = plot_tsne(
-            *emb, figure_path(out_dir, "knowledge_tsne"))
+            *emb, figure_path(out_dir, "knowledge_tsne"),
+            (meta or {}).get("internal_state", "internal state"))
     if best:
         top = sorted(best, key=lambda n: -best[n].accuracy)[:6]
         figures["Most selective units"] = plot_selectivity(
@@ -335,15 +348,21 @@ def analyse(rollouts: Sequence[Rollout], out_dir: str | Path, horizons: Sequence
 
 
 def _run(args: argparse.Namespace) -> None:
-    from baselines.analysis.rollout import make_env, open_agent, opponent_policies, play
+    from baselines.analysis.agent import representation_label
+    from baselines.analysis.rollout import agent_meta, make_env, open_agent, opponent_policies, play
 
     env = make_env(args)
     agent = open_agent(args.agent, env)
+    internal = representation_label(agent)
+    if internal == "none":
+        raise SystemExit("knowledge: the agent exposes no internal state (no representation "
+                         "and no recurrent state of arrays); the probes need one")
     opponents = opponent_policies(args.opponent, env, args.seed)
     rollouts = play(env, agent, args.games, args.seed, opponents)
     print(analyse(rollouts, args.out, args.horizons, args.features or None, not args.no_mlp,
                   args.tsne_samples, args.max_samples, seed=args.seed,
-                  meta={"agent": args.agent, "opponent": args.opponent, "games": args.games}))
+                  meta={**agent_meta(args), "opponent": args.opponent, "games": args.games,
+                        "internal_state": internal}))
 
 
 def register(subparsers: Any) -> None:

@@ -43,6 +43,12 @@ def save_figure(fig: Any, path: Path) -> Path:
     return path
 
 
+def agent_line(meta: Mapping[str, Any]) -> list[str]:
+    """The Markdown line naming the analysed agent (``meta["agent_label"]``), if known."""
+    label = meta.get("agent_label") or meta.get("agent")
+    return [f"Agent: `{label}`.", ""] if label else []
+
+
 def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]

@@ -8,41 +8,73 @@
   passer's perspective, home attacks +x) within one second, and ``a_0 ~ pi``; averaged over
   kick-offs. ``I`` is 1 when the ball's y velocity has the sign of the receiver's y.
   The kick-off is observed with the agent's kick-off (zero) recurrent state.
+  Needs per-channel values (the policy's optional ``values``); without them the command
+  reports the probe score only, saying why.
 * **Value maps** (Figure 7D): the passer's and the receiver's scoring value with the ball
   placed at each point of a grid over the pitch (the ball at rest, everything else as at
   the kick-off).
+
+The probe is 2v2. An agent trained 1v1 (a BoxHead Stage 3 run's default) is cloned into the
+probe's home team when it accepts 2v2 observations: the MPO networks' player attention is
+order- and count-invariant, so it does, but its teammate encoder never saw a teammate in
+training (the report says so). An agent that does not accept them is refused with the reason.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from baselines.analysis.agent import AnalysisAgent, stack_observations
-from baselines.analysis.outputs import bar, figure_path, markdown_table, save_figure, write_analysis
+from baselines.analysis.agent import initial_state, stack_observations, step, value_channels
+from baselines.analysis.outputs import (
+    agent_line,
+    bar,
+    figure_path,
+    markdown_table,
+    save_figure,
+    write_analysis,
+)
 from baselines.analysis.placement import pitch_half_extents, reset_placed
+from baselines.policy import Policy
 
 PASSER, RECEIVER = "home_0", "home_1"
 
 
-def _channel(agent: AnalysisAgent, channel: str) -> int:
-    if channel not in agent.channels:
+def _channel(agent: Policy, channel: str) -> int:
+    channels = value_channels(agent)
+    if channel not in channels:
         raise ValueError(f"the agent has no {channel!r} value channel (channels: "
-                         f"{agent.channels}); the pass-value analysis needs per-channel values")
-    return agent.channels.index(channel)
+                         f"{channels}); the pass-value analysis needs per-channel values")
+    return channels.index(channel)
 
 
-def _values(agent: AnalysisAgent, obs: dict[str, Any], k: int) -> np.ndarray:
+def _values(agent: Policy, obs: dict[str, Any], k: int) -> np.ndarray:
     """(2,) value of channel ``k`` for passer and receiver at a kick-off observation."""
-    out = agent.step(stack_observations([obs[PASSER], obs[RECEIVER]]), agent.initial_state(2))
+    out = step(agent, stack_observations([obs[PASSER], obs[RECEIVER]]), initial_state(agent, 2))
     if out.values is None:
         raise ValueError("the agent returned no values")
     return np.asarray(out.values)[:, k]
+
+
+def check_probe_agent(env: Any, agent: Policy) -> None:
+    """Raises ``ValueError`` (with the reason) when ``agent`` cannot act as the probe's
+    passer and receiver: the probe is 2v2 and needs a policy that accepts 2v2 observations."""
+    obs, _ = env.reset(seed=0)
+    try:
+        agent.distribution(stack_observations([obs[PASSER], obs[RECEIVER]]),
+                           initial_state(agent, 2))
+    except (KeyError, ValueError, RuntimeError, IndexError) as error:
+        raise ValueError(f"the probe task is 2v2 (passer and receiver) and this agent does "
+                         f"not accept its observations ({error}); the probe needs an agent "
+                         "trained with team_size >= 2 or one whose player encoders accept "
+                         "any number of players") from error
 
 
 def ball_velocities(rng: np.random.Generator, count: int, speed: tuple[float, float] = (3.0, 10.0),
@@ -84,7 +116,7 @@ class PassValueResult:
         return out
 
 
-def pass_value_correlation(env: Any, agent: AnalysisAgent, episodes: int = 16,
+def pass_value_correlation(env: Any, agent: Policy, episodes: int = 16,
                            velocities: int = 8, seed: int = 0, channel: str = "scoring",
                            angle: tuple[float, float] = (10.0, 80.0),
                            show_progress: bool = True) -> PassValueResult:
@@ -107,7 +139,7 @@ def pass_value_correlation(env: Any, agent: AnalysisAgent, episodes: int = 16,
     return PassValueResult(vals, towards, vels)
 
 
-def value_map(env: Any, agent: AnalysisAgent, seed: int = 0, nx: int = 24, ny: int = 16,
+def value_map(env: Any, agent: Policy, seed: int = 0, nx: int = 24, ny: int = 16,
               channel: str = "scoring", show_progress: bool = True
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
     """Scoring value of passer and receiver with the ball at each grid point: returns the
@@ -126,7 +158,7 @@ def value_map(env: Any, agent: AnalysisAgent, seed: int = 0, nx: int = 24, ny: i
     return out, xs, ys, base
 
 
-def probe_scores(env: Any, agent: AnalysisAgent, episodes: int = 16, seed: int = 0,
+def probe_scores(env: Any, agent: Policy, episodes: int = 16, seed: int = 0,
                  opponent: str = "random", show_progress: bool = True) -> list[Any]:
     """``ProbeOutcome`` of ``episodes`` probe games against the ``opponent`` evaluator."""
     from baselines.analysis.rollout import opponent_policies, play
@@ -163,46 +195,78 @@ def plot_value_maps(values: np.ndarray, xs: np.ndarray, ys: np.ndarray,
     return save_figure(fig, path)
 
 
-def write_probe(result: PassValueResult, outcomes: list[Any], out_dir: str | Path,
-                value_figure: Path | None, meta: dict[str, Any]) -> Path:
-    summary = result.summary()
+def write_probe(result: PassValueResult | None, outcomes: list[Any], out_dir: str | Path,
+                value_figure: Path | None, meta: dict[str, Any], notes: Sequence[str] = ()
+                ) -> Path:
+    """``probe.md`` / ``probe.json`` (``result`` None: no pass-value part; ``notes`` are
+    added as paragraphs, e.g. why a part was skipped)."""
     scores = np.array([o.score for o in outcomes], float)
     reasons = Counter(o.reason for o in outcomes)
     ps = {"mean": float(scores.mean()) if scores.size else float("nan"),
           "se": float(scores.std(ddof=1) / np.sqrt(scores.size)) if scores.size > 1 else 0.0,
           "episodes": int(scores.size), "reasons": dict(reasons)}
-    rows = [[role, f"{v['pvc']:.3f} ± {v['se']:.3f}", v["episodes"]]
-            for role, v in summary.items()]
-    md = ["# Probe task", "",
+    md = ["# Probe task", "", *agent_line(meta),
           f"Probe score over {ps['episodes']} episodes against `{meta.get('opponent')}`: "
           f"**{ps['mean']:.3f} ± {ps['se']:.3f}** (1: the passer kicks to the receiver's "
           f"wing, 0: away from it, 0.5: neutral). Outcomes: "
-          + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items())) + ".", "",
-          f"Pass-value correlation ({result.values.shape[1]} ball velocities per kick-off "
-          f"into the forward quadrants, {result.values.shape[0]} kick-offs; mean ± standard "
-          "error over kick-offs with a non-constant value):", "",
-          markdown_table(["Role", "PVC", "kick-offs"], rows), ""]
+          + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items())) + ".", ""]
+    for note in notes:
+        md += [note, ""]
+    data: dict[str, Any] = {**meta, "probe_score": ps, "notes": list(notes)}
+    if result is not None:
+        summary = result.summary()
+        rows = [[role, f"{v['pvc']:.3f} ± {v['se']:.3f}", v["episodes"]]
+                for role, v in summary.items()]
+        md += [f"Pass-value correlation ({result.values.shape[1]} ball velocities per kick-off "
+               f"into the forward quadrants, {result.values.shape[0]} kick-offs; mean ± "
+               "standard error over kick-offs with a non-constant value):", "",
+               markdown_table(["Role", "PVC", "kick-offs"], rows), ""]
+        data |= {"pass_value_correlation": summary, "per_episode_pvc": result.per_episode()}
     if value_figure is not None:
         md += [f"![Value maps]({value_figure.name})", ""]
-    return write_analysis(out_dir, "probe", "\n".join(md),
-                          {**meta, "probe_score": ps, "pass_value_correlation": summary,
-                           "per_episode_pvc": result.per_episode()})
+    return write_analysis(out_dir, "probe", "\n".join(md), data)
+
+
+def probe_notes(agent: Policy, trained_team_size: int | None) -> list[str]:
+    """What the probe report must say of ``agent``: a 1v1 agent cloned into the 2v2 probe,
+    values missing."""
+    notes = []
+    if trained_team_size is not None and trained_team_size < 2:
+        notes.append(f"The agent was trained {trained_team_size}v{trained_team_size}: it is "
+                     "cloned into the probe's 2v2 home team (its player attention accepts any "
+                     "number of players), but its teammate encoder never saw a teammate in "
+                     "training, so it cannot be expected to pass to the receiver.")
+    if "scoring" not in value_channels(agent):
+        notes.append("The agent has no per-channel values (an exported policy carries no "
+                     "critic), so the pass-value correlation and the value maps are skipped; "
+                     "analyse the Stage 3 agent itself (`--agent RUN_DIR` or "
+                     "`RUN_DIR/agents/agent_<i>.<n>.pt`) for them.")
+    return notes
 
 
 def _run(args: argparse.Namespace) -> None:
-    from baselines.analysis.rollout import make_env, open_agent
+    from baselines.analysis.rollout import agent_meta, make_env, open_agent
 
     env = make_env(args, scenario="probe")
     agent = open_agent(args.agent, env)
-    result = pass_value_correlation(env, agent, args.kickoffs, args.velocities, args.seed)
+    try:
+        check_probe_agent(env, agent)
+    except ValueError as error:
+        raise SystemExit(f"probe: {error}") from error
+    meta = {**agent_meta(args), "opponent": args.opponent, "walker": args.walker}
+    notes = probe_notes(agent, meta["trained_team_size"])
+    has_values = "scoring" in value_channels(agent)
+    result = (pass_value_correlation(env, agent, args.kickoffs, args.velocities, args.seed)
+              if has_values else None)
     outcomes = probe_scores(env, agent, args.episodes, args.seed, args.opponent)
     figure = None
-    if args.grid > 1:
+    if has_values and args.grid > 1:
         values, xs, ys, base = value_map(env, agent, args.seed, args.grid,
                                          max(2, int(round(args.grid * 0.73))))
         figure = plot_value_maps(values, xs, ys, base, figure_path(args.out, "probe_value_maps"))
-    print(write_probe(result, outcomes, args.out, figure,
-                      {"agent": args.agent, "opponent": args.opponent, "walker": args.walker}))
+    for note in notes:
+        print(f"probe: {note}", file=sys.stderr)
+    print(write_probe(result, outcomes, args.out, figure, meta, notes))
 
 
 def register(subparsers: Any) -> None:

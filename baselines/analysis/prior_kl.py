@@ -7,7 +7,9 @@ step. Event-triggered averages align these KL traces on the analysed players' ki
 first contact step of each of their touches; the paper uses left-foot kicks, which the env
 does not distinguish) over all games. The play timeline shows one player's KL to each prior
 and its critic's per-channel contributions ``alpha_l * Q_l(h_t, a ~ pi)`` with the kicks
-marked.
+marked. Without priors (a BoxHead run has none unless Stage 2 priors are given) the command
+still plays and writes the value timeline, saying that no priors were given; without values
+(an exported policy) it says that instead.
 """
 
 from __future__ import annotations
@@ -21,27 +23,34 @@ from typing import Any
 import numpy as np
 
 from baselines.analysis import events
-from baselines.analysis.agent import AnalysisAgent, PolicyStep, gaussian_kl
-from baselines.analysis.outputs import figure_path, markdown_table, save_figure, write_analysis
+from baselines.analysis.agent import gaussian_kl
+from baselines.analysis.outputs import (
+    agent_line,
+    figure_path,
+    markdown_table,
+    save_figure,
+    write_analysis,
+)
 from baselines.analysis.rollout import Rollout
+from baselines.policy import ActionDistribution, Policy
 
 #: Drill names whose priors see ``drills.prior_observation_keys`` of their drill.
 DRILL_IDS = {"follow": "HumanoidFollow-v0", "dribble": "HumanoidDribble-v0",
              "shoot": "HumanoidShoot-v0", "kick_to_target": "HumanoidKickToTarget-v0"}
 
 
-class KeysAgent:
-    """An agent that sees only ``keys`` of the football observation (a drill prior)."""
+class KeysPolicy:
+    """A policy that sees only ``keys`` of the football observation (a drill prior)."""
 
-    def __init__(self, agent: AnalysisAgent, keys: Sequence[str]) -> None:
-        self.agent, self.keys = agent, tuple(keys)
-        self.channels = agent.channels
+    def __init__(self, policy: Policy, keys: Sequence[str]) -> None:
+        self.policy, self.keys = policy, tuple(keys)
 
-    def initial_state(self, batch_size: int, rng: np.random.Generator | None = None) -> Any:
-        return self.agent.initial_state(batch_size, rng)
+    def initial_state(self, batch_size: int = 1) -> Any:
+        return self.policy.initial_state(batch_size)
 
-    def step(self, observations: dict[str, np.ndarray], state: Any) -> PolicyStep:
-        return self.agent.step({k: observations[k] for k in self.keys}, state)
+    def distribution(self, observation: dict[str, np.ndarray], state: Any
+                     ) -> tuple[ActionDistribution, Any]:
+        return self.policy.distribution({k: observation[k] for k in self.keys}, state)
 
 
 def prior_kl_traces(rollout: Rollout) -> dict[str, np.ndarray]:
@@ -148,6 +157,10 @@ def plot_play(rollout: Rollout, player: int, weights: np.ndarray | None, path: P
         w = np.ones(len(rollout.channels)) if weights is None else weights
         for k, name in enumerate(rollout.channels):
             axes[1].plot(t, w[k] * rollout.values[lo:hi, player, k], label=name)
+    for ax, missing, text in ((axes[0], not rollout.priors, "no priors given"),
+                              (axes[1], rollout.values is None, "the agent has no values")):
+        if missing:
+            ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center")
     axes[1].set_ylabel("alpha_l * Q_l")
     axes[1].set_xlabel("time (s)")
     for ax in axes:
@@ -161,13 +174,26 @@ def plot_play(rollout: Rollout, player: int, weights: np.ndarray | None, path: P
     return save_figure(fig, path)
 
 
+def value_timeline(rollout: Rollout, player: int, weights: np.ndarray | None
+                   ) -> dict[str, Any]:
+    """One player's ``alpha_l * Q_l`` per channel at every row of a game, and its kicks."""
+    w = np.ones(len(rollout.channels)) if weights is None else np.asarray(weights)
+    values = {} if rollout.values is None else {
+        name: w[k] * rollout.values[:, player, k] for k, name in enumerate(rollout.channels)}
+    return {"player": rollout.recording.agents[rollout.players[player]],
+            "dt": rollout.recording.control_timestep, "kicks": kicks(rollout, player),
+            "weights": dict(zip(rollout.channels, w.tolist())), "values": values}
+
+
 def write_prior_kl(rollouts: Sequence[Rollout], out_dir: str | Path, window_s: float = 1.0,
                    weights: np.ndarray | None = None, meta: dict[str, Any] | None = None
                    ) -> Path:
     """Event-triggered KL table and figures into ``out_dir`` (``prior_kl.md`` / ``.json``,
-    ``prior_kl_events.png``, ``prior_kl_play.png``)."""
-    if not rollouts or not rollouts[0].priors:
-        raise ValueError("no prior distributions in the rollouts: play with priors=...")
+    ``prior_kl_events.png`` when priors were given, ``prior_kl_play.png``: the KL to the
+    priors and the per-channel value timeline of the player with the most kicks)."""
+    if not rollouts:
+        raise ValueError("no rollouts to analyse")
+    meta = dict(meta or {})
     dt = rollouts[0].recording.control_timestep
     window = int(round(window_s / dt))
     windows, means, n_kicks = event_triggered_kl(rollouts, window)
@@ -181,25 +207,43 @@ def write_prior_kl(rollouts: Sequence[Rollout], out_dir: str | Path, window_s: f
                       "event_triggered_mean": mean}
     best = max(((ro, p, len(kicks(ro, p))) for ro in rollouts for p in range(len(ro.players))),
                key=lambda item: item[2])
-    figures = {"Event-triggered KL around kicks": plot_prior_kl(
-        windows, dt, figure_path(out_dir, "prior_kl_events")),
-        "One play: KL to the priors and value decomposition": plot_play(
-            best[0], best[1], weights, figure_path(out_dir, "prior_kl_play"))}
-    md = ["# Alignment with the drill priors", "",
+    timeline = value_timeline(best[0], best[1], weights)
+    figures = {}
+    if windows:
+        figures["Event-triggered KL around kicks"] = plot_prior_kl(
+            windows, dt, figure_path(out_dir, "prior_kl_events"))
+    figures["One play: KL to the priors and value decomposition"] = plot_play(
+        best[0], best[1], weights, figure_path(out_dir, "prior_kl_play"))
+    md = ["# Alignment with the drill priors", "", *agent_line(meta),
           f"{len(rollouts)} game(s), {n_kicks} kicks of the analysed players; KL(pi || prior) "
-          f"in nats; windows of ±{window_s:g} s around each kick.", "",
-          markdown_table(["Prior", "mean over play", "before kick", "at kick", "after kick"],
-                         rows), ""]
+          f"in nats; windows of ±{window_s:g} s around each kick.", ""]
+    if rows:
+        md += [markdown_table(["Prior", "mean over play", "before kick", "at kick",
+                               "after kick"], rows), ""]
+    else:
+        md += ["No priors were given (`--prior NAME=AGENT`; a BoxHead run has none unless "
+               "Stage 2 priors are given), so there is no KL to report: the play figure "
+               "shows the per-channel value timeline only.", ""]
+    values = {name: float(np.mean(v)) for name, v in timeline["values"].items()}
+    if values:
+        md += [f"Value timeline of {timeline['player']} (`alpha_l * Q_l`, mean over the "
+               "game):", "", markdown_table(["Channel", "alpha_l", "mean alpha_l * Q_l"], [
+                   [n, f"{timeline['weights'][n]:.3g}", f"{v:.4g}"] for n, v in values.items()]),
+               ""]
+    else:
+        md += ["The agent has no per-channel values (an exported policy carries no critic): "
+               "no value timeline; analyse the Stage 3 agent itself (`--agent RUN_DIR`).", ""]
     md += [f"![{title}]({path.name})\n" for title, path in figures.items()]
     return write_analysis(out_dir, "prior_kl", "\n".join(md),
-                          {**(meta or {}), "kicks": n_kicks, "window_steps": window,
-                           "dt": dt, "priors": data})
+                          {**meta, "kicks": n_kicks, "window_steps": window, "dt": dt,
+                           "priors": data, "value_means": values,
+                           "value_timeline": timeline})
 
 
-def _open_prior(spec: str, env: Any) -> tuple[str, AnalysisAgent]:
+def _open_prior(spec: str, env: Any) -> tuple[str, Policy]:
     from gymnasium import spaces
 
-    from baselines.analysis.agent import load_agent
+    from baselines.analysis.loading import load_agent
 
     name, sep, path = spec.partition("=")
     if not sep or not name or not path:
@@ -215,21 +259,27 @@ def _open_prior(spec: str, env: Any) -> tuple[str, AnalysisAgent]:
         if missing:
             raise ValueError(f"prior {name!r} observes {missing}, which football lacks")
         sub = spaces.Dict({k: space[k] for k in keys})
-        return name, KeysAgent(load_agent(path, sub, act), keys)
+        return name, KeysPolicy(load_agent(path, sub, act), keys)
     return name, load_agent(path, space, act)
 
 
 def _run(args: argparse.Namespace) -> None:
-    from baselines.analysis.rollout import make_env, open_agent, opponent_policies, play
+    import sys
+
+    from baselines.analysis.rollout import agent_meta, make_env, open_agent, opponent_policies, play
 
     env = make_env(args)
     agent = open_agent(args.agent, env)
     priors = dict(_open_prior(spec, env) for spec in args.prior)
+    if not priors:
+        print("prior-kl: no priors given (--prior NAME=AGENT); writing the per-channel value "
+              "timeline only", file=sys.stderr)
     opponents = opponent_policies(args.opponent, env, args.seed)
     rollouts = play(env, agent, args.games, args.seed, opponents, priors=priors)
     weights = getattr(agent, "channel_weights", None)
     print(write_prior_kl(rollouts, args.out, args.window, weights,
-                         {"agent": args.agent, "priors": args.prior, "games": args.games}))
+                         {**agent_meta(args), "priors_given": args.prior,
+                          "games": args.games}))
 
 
 def register(subparsers: Any) -> None:
@@ -239,10 +289,10 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser("prior-kl", help="KL to the drill priors around kicks, and the "
                                                "per-channel values over a play")
     add_common_arguments(p)
-    p.add_argument("--prior", action="append", required=True,
-                   help="NAME=AGENT (repeat); for the humanoid, NAME follow, dribble, shoot "
-                        "or kick_to_target restricts a loaded prior to its drill's prior "
-                        "observations")
+    p.add_argument("--prior", action="append", default=[],
+                   help="NAME=AGENT (repeat; none: only the value timeline is written); for "
+                        "the humanoid, NAME follow, dribble, shoot or kick_to_target restricts "
+                        "a loaded prior to its drill's prior observations")
     p.add_argument("--games", type=int, default=4)
     p.add_argument("--opponent", default="self",
                    help="self (default), random, a BoxHead bot or an exported policy file")

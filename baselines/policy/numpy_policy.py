@@ -42,9 +42,15 @@ class ActionDistribution:
 
 @runtime_checkable
 class Policy(Protocol):
-    """Minimal policy protocol (module docstring of ``baselines.policy``)."""
+    """The policy protocol (module docstring of ``baselines.policy``): the required members.
 
-    def initial_state(self) -> State: ...
+    Optional members, used where present (``isinstance`` checks only the required ones):
+    ``channels`` (value channel names) with ``values(observation, state) -> {channel:
+    value}``, ``channel_weights`` (``alpha_l`` per channel) and ``representation(observation,
+    state) -> (B, D)`` (the internal state the knowledge analyses probe).
+    """
+
+    def initial_state(self, batch_size: int = 1) -> State: ...
 
     def distribution(self, observation: Observation,
                      state: State) -> tuple[ActionDistribution, State]: ...
@@ -144,14 +150,7 @@ class NumpyPolicy:
     def distribution(self, observation: Observation,
                      state: State) -> tuple[ActionDistribution, State]:
         """``pi(. | h_t)`` and the next state; ``observation`` unbatched or ``[B, ...]``."""
-        obs, batched = self._batch(observation)
-        x = self._encode(obs)
-        state = tuple(np.asarray(s, np.float32) for s in state)
-        if self.arch["use_lstm"]:
-            if not state or state[0].shape[0] != x.shape[0]:
-                raise ValueError(f"{self.name}: recurrent state for batch {x.shape[0]} needed "
-                                 "(initial_state(batch_size))")
-            x, state = self._lstm(x, state)
+        x, state, batched = self._torso(observation, state)
         h = self.net.mlp("head", len(self.arch["policy_head_sizes"]), x)
         mean = self.net.linear("mean", h)
         std = _softplus(self.net.linear("std", h)) * float(self.arch["std_scale"]) \
@@ -159,6 +158,13 @@ class NumpyPolicy:
         if not batched:
             mean, std = mean[0], std[0]
         return ActionDistribution(mean.astype(np.float32), std.astype(np.float32)), state
+
+    def representation(self, observation: Observation, state: State) -> np.ndarray:
+        """``(B, D)`` internal state after ``observation``: the LSTM's concatenated ``(h, c)``,
+        or for a feed-forward policy the torso output (the policy head's input)."""
+        x, nxt, _ = self._torso(observation, state)
+        out = np.concatenate(nxt, axis=-1) if nxt else x
+        return out if out.ndim == 2 else out[None]
 
     def to_env(self, action: np.ndarray) -> np.ndarray:
         """Policy-space action -> env action: clip to [-1, 1] and rescale for bounded boxes."""
@@ -180,6 +186,17 @@ class NumpyPolicy:
         return self.to_env(action)
 
     # ------------------------------------------------------------------ internals
+    def _torso(self, observation: Observation, state: State) -> tuple[np.ndarray, State, bool]:
+        obs, batched = self._batch(observation)
+        x = self._encode(obs)
+        state = tuple(np.asarray(s, np.float32) for s in state)
+        if self.arch["use_lstm"]:
+            if not state or state[0].shape[0] != x.shape[0]:
+                raise ValueError(f"{self.name}: recurrent state for batch {x.shape[0]} needed "
+                                 "(initial_state(batch_size))")
+            x, state = self._lstm(x, state)
+        return x, state, batched
+
     def _batch(self, observation: Observation) -> tuple[Observation, bool]:
         if self.is_dict:
             if not isinstance(observation, Mapping):
@@ -191,12 +208,18 @@ class NumpyPolicy:
             first = self.observation_keys[0]
             batched = np.ndim(observation[first]) > len(self.shapes[first])
             out = {}
+            spec = self.arch["observation_spec"]
+            players = {spec["teammates"], spec["opponents"]} - {None}
             for k in self.observation_keys:
                 v = np.asarray(observation[k], np.float32)
                 out[k] = v if batched else v[None]
-                if out[k].shape[1:] != self.shapes[k]:
+                # The player attention is order- and count-invariant: any number of players.
+                got, want = out[k].shape[1:], self.shapes[k]
+                fits = (len(got) == 2 and got[1:] == want[1:]) if k in players else got == want
+                if not fits:
+                    expected = f"(n, {want[-1]})" if k in players else str(want)
                     raise ValueError(f"{self.name}: observation {k!r} has shape "
-                                     f"{np.shape(observation[k])}, expected {self.shapes[k]}")
+                                     f"{np.shape(observation[k])}, expected {expected}")
             return out, batched
         shape = self.shapes["observation"]
         v = np.asarray(observation, np.float32)

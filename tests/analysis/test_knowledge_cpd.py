@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import football_env
-from baselines.analysis.agent import HistoryAgent
+from baselines.analysis.agent import HistoryPolicy
 from baselines.analysis.cpd import counterfactual_policy_divergence
 from baselines.analysis.pass_value import pass_value_correlation, value_map
 from baselines.analysis.placement import reset_placed
@@ -34,7 +34,7 @@ def _reads(key: str, row: int | None = None):
         x = x[:, row] if row is not None else x
         x = x.reshape(len(x), -1)[:, :3]
         return np.tanh(x / 5.0), np.full(x.shape, 0.3)
-    return HistoryAgent(fn)
+    return HistoryPolicy(fn)
 
 
 def test_reset_placed_moves_only_what_it_is_asked_to(env):
@@ -82,7 +82,7 @@ def _wired(sign: float):
         side = np.where(near, np.sign(mate_y), -np.sign(mate_y))
         value = sign * (np.sign(vy) == side).astype(float)
         return np.zeros((len(vy), 3)), np.ones((len(vy), 3)), value[:, None]
-    return HistoryAgent(fn, channels=("scoring",))
+    return HistoryPolicy(fn, channels=("scoring",))
 
 
 def test_a_value_wired_to_the_receiver_side_gives_pass_value_correlation_one(probe_env):
@@ -106,7 +106,7 @@ def test_value_map_follows_the_ball_position(probe_env):
     def fn(history):
         x = history[-1]["ball_ego_position"][:, 0]
         return np.zeros((len(x), 3)), np.ones((len(x), 3)), x[:, None]
-    values, xs, ys, base = value_map(probe_env, HistoryAgent(fn, channels=("scoring",)),
+    values, xs, ys, base = value_map(probe_env, HistoryPolicy(fn, channels=("scoring",)),
                                      nx=4, ny=3, show_progress=False)
     assert values.shape == (3, 4, 2)
     assert np.all(np.diff(values[:, :, 0], axis=1) > 0)  # passer faces +x: ahead is larger

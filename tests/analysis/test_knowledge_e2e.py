@@ -13,9 +13,10 @@ pytest.importorskip("sklearn")
 
 import football_env  # noqa: E402
 from baselines.analysis import cli  # noqa: E402
-from baselines.analysis.agent import MPOAgent, load_agent  # noqa: E402
+from baselines.analysis.agent import MPOPolicy, initial_state, step, value_channels  # noqa: E402
 from baselines.analysis.cpd import counterfactual_policy_divergence, write_cpd  # noqa: E402
 from baselines.analysis.knowledge import analyse  # noqa: E402
+from baselines.analysis.loading import load_agent  # noqa: E402
 from baselines.analysis.pass_value import (  # noqa: E402
     pass_value_correlation,
     probe_scores,
@@ -25,6 +26,7 @@ from baselines.analysis.prior_kl import write_prior_kl  # noqa: E402
 from baselines.analysis.rollout import opponent_policies, play  # noqa: E402
 from baselines.mpo.config import MPOConfig  # noqa: E402
 from baselines.mpo.football import FOOTBALL_CHANNELS, football_observation_spec  # noqa: E402
+from baselines.policy import Policy  # noqa: E402
 
 TINY = dict(encoder_sizes=(16, 16), player_encoder_sizes=(8, 8), attention_heads=2,
             attention_dim=8, lstm_size=16, policy_head_sizes=(16,), critic_head_sizes=(16, 16))
@@ -38,8 +40,8 @@ def _config(space, seed=0):
 def _agent(env, seed=0):
     torch.manual_seed(seed)
     space = env.observation_space("home_0")
-    return MPOAgent.from_config(space, env.action_space("home_0"), _config(space, seed),
-                                value_samples=2)
+    return MPOPolicy.from_config(space, env.action_space("home_0"), _config(space, seed),
+                                 value_samples=2)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -50,18 +52,20 @@ def _one_thread():
     torch.set_num_threads(threads)
 
 
-def test_mpo_agent_steps_with_core_state_values_and_random_initial_states():
+def test_mpo_policy_steps_with_core_state_values_and_random_initial_states():
     env = football_env.parallel_env(walker="boxhead", time_limit=1.0)
     agent = _agent(env)
     obs, _ = env.reset(seed=0)
     batch = {k: np.stack([obs[a][k] for a in env.possible_agents]) for k in obs["home_0"]}
-    out = agent.step(batch, agent.initial_state(4))
+    out = step(agent, batch, initial_state(agent, 4))
     assert out.mean.shape == (4, 3) and np.all(out.std > 0)
     assert out.core.shape == (4, 32) and out.values.shape == (4, len(FOOTBALL_CHANNELS))
-    assert agent.channels[0] == "scoring"
-    a = agent.initial_state(2, np.random.default_rng(0))
-    b = agent.initial_state(2, np.random.default_rng(1))
-    assert not torch.allclose(a[0][0], b[0][0]) and float(a[0][0].abs().max()) <= 1.0
+    assert agent.channels[0] == "scoring" and len(out.state) == 4  # policy and critic (h, c)
+    again = step(agent, batch, initial_state(agent, 4))
+    np.testing.assert_array_equal(again.values, out.values)  # seeded action samples
+    a = initial_state(agent, 2, np.random.default_rng(0))
+    b = initial_state(agent, 2, np.random.default_rng(1))
+    assert not np.allclose(a[0], b[0]) and float(np.abs(a[0]).max()) <= 1.0
 
 
 def test_every_analysis_writes_markdown_json_and_figures(tmp_path):
@@ -112,7 +116,7 @@ def test_trainer_checkpoints_load_with_weights_only(tmp_path):
     expected = learner.policy(
         {k: torch.as_tensor(v[None], dtype=torch.float32) for k, v in batch.items()},
         learner.policy.initial_state(1))[0][0].detach().numpy()
-    np.testing.assert_allclose(agent.step(batch, agent.initial_state(1)).mean, expected,
+    np.testing.assert_allclose(step(agent, batch, initial_state(agent, 1)).mean, expected,
                                rtol=1e-5, atol=1e-6)
     with pytest.raises(ValueError, match="expected"):
         load_agent("no/such/agent", space, act)
@@ -137,11 +141,12 @@ def test_exported_policies_are_analysed_through_the_policy_protocol(tmp_path):
                          walker="boxhead", walker_version=env.walker_version)
     agent = load_agent(str(path.with_suffix(".json")), env.observation_space("home_0"),
                        env.action_space("home_0"))
-    assert agent.channels == ()  # exported policies carry no critic
+    assert isinstance(agent, Policy) and value_channels(agent) == ()  # no critic
     obs, _ = env.reset(seed=1)
     batch = {k: np.stack([obs[a][k] for a in env.possible_agents]) for k in obs["home_0"]}
-    ours = agent.step(batch, agent.initial_state(4))
-    ref = mpo.step(batch, mpo.initial_state(4))
+    ours = step(agent, batch, initial_state(agent, 4))
+    ref = step(mpo, batch, initial_state(mpo, 4))
+    assert ours.values is None and ref.values is not None
     np.testing.assert_allclose(ours.mean, ref.mean, rtol=1e-4, atol=1e-5)
     np.testing.assert_allclose(ours.core, ref.core, rtol=1e-4, atol=1e-5)
     cpd = counterfactual_policy_divergence(env, agent, states=1, replacements=1,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import football_env
-from baselines.analysis.agent import HistoryAgent
+from baselines.analysis.agent import HistoryPolicy
 from baselines.analysis.knowledge import build_dataset
 from baselines.analysis.prior_kl import event_triggered, event_triggered_kl, kicks, write_prior_kl
 from baselines.analysis.rollout import play
@@ -43,8 +43,8 @@ def games():
         b = len(history[-1]["ball_ego_position"])
         return np.zeros((b, 3)), np.ones((b, 3))
 
-    agent = HistoryAgent(chase, channels=("scoring", "conceding"))
-    priors = {"same": HistoryAgent(chase), "still": HistoryAgent(still)}
+    agent = HistoryPolicy(chase, channels=("scoring", "conceding"))
+    priors = {"same": HistoryPolicy(chase), "still": HistoryPolicy(still)}
     # seed 1: the chaser reaches and kicks the ball within the 4 s
     return play(env, agent, 1, seed=1, opponents={"away_0": _chaser}, priors=priors,
                 show_progress=False)
