@@ -153,13 +153,13 @@ def write_cpd(result: CPDResult, out_dir: str | Path, meta: dict[str, Any]) -> P
             for name, v in summary.items()]
     figure = plot_cpd(result, figure_path(out_dir, "cpd"))
     state = ("with a random recurrent state" if result.recurrent
-             else "(a feed-forward policy: no recurrent state)")
+             else "(the policy is feed-forward: no recurrent state to draw)")
     md = "\n".join([
         "# Counterfactual policy divergence", "", *agent_line(meta),
         f"Player {result.player}; {result.kl.shape[1]} kick-off states, "
         f"{result.kl.shape[2]} re-placements per object and state; first step of the game "
-        f"{state} (paper Section 5). KL(pi(.|s_b') || pi(.|s_b)) in "
-        "nats, mean ± standard error over states.", "",
+        f"{state}, paper Section 5. KL(pi(.|s_b') || pi(.|s_b)) in nats, mean ± standard "
+        "error over states.", "",
         markdown_table(["Object", "Role", "CPD", "ball CPD / CPD"], rows), "",
         f"![CPD]({figure.name})", ""])
     return write_analysis(out_dir, "cpd", md, {**meta, "player": result.player,
