@@ -119,7 +119,10 @@ class NumpyPolicy:
     ``policy(observation)`` takes one observation (an array, or a dict with at least
     ``observation_keys``) and returns the environment action; ``reset()`` clears the
     recurrent state. ``distribution`` is the stateless protocol method and also accepts a
-    leading batch axis ``[B, ...]`` (with a state of batch ``B``).
+    leading batch axis ``[B, ...]`` (with a state of batch ``B``); ``representation`` is the
+    protocol's optional internal state. The teammate and opponent keys of a football policy
+    take any number of players (the attention over player pairs is order- and
+    count-invariant), so a policy trained 1v1 acts on 2v2 observations.
     """
 
     def __init__(self, tensors: Mapping[str, np.ndarray], metadata: Mapping[str, Any],

@@ -183,3 +183,26 @@ def test_loading_does_not_import_torch(tmp_path) -> None:
             "p({k: np.zeros(s) for k, s in p.shapes.items()}); "
             "assert 'torch' not in sys.modules, 'torch imported'")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_football_policies_take_any_player_count_and_expose_the_torso(tmp_path) -> None:
+    """Player attention is count-invariant: NumPy equals torch with more opponents than in
+    training; ``representation`` is the torso output (feed-forward) or the LSTM (h, c)."""
+    for use_lstm in (False, True):
+        net = _net(FOOTBALL, LATENT, use_lstm=use_lstm, observation_spec=FOOTBALL_SPEC)
+        policy = load_policy(export_policy(tmp_path / f"p{use_lstm}", net, LATENT))
+        obs = _observations(FOOTBALL, 1)[0]
+        obs["opponents"] = np.random.default_rng(2).standard_normal((3, 5)).astype(np.float32)
+        batch = {k: v[None] for k, v in obs.items()}
+        state = policy.initial_state(1)
+        dist, nxt = policy.distribution(batch, state)
+        with torch.no_grad():
+            t_obs = {k: torch.as_tensor(v[None]) for k, v in batch.items()}
+            z, t_state = net.torso(t_obs, net.initial_state(1))
+            mean = net(t_obs, net.initial_state(1))[0][0].numpy()
+        np.testing.assert_allclose(dist.mean, mean, atol=1e-5)
+        expected = torch.cat(t_state, -1).numpy() if use_lstm else z[0].numpy()
+        np.testing.assert_allclose(policy.representation(batch, state), expected, atol=1e-5)
+    obs["opponents"] = obs["opponents"][:, :4]
+    with pytest.raises(ValueError, match=r"'opponents'.*expected \(n, 5\)"):
+        policy.distribution(obs, policy.initial_state())
