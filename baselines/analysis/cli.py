@@ -1,4 +1,6 @@
-"""Command line: ``python -m baselines.analysis {report,record,video}``."""
+"""Command line: ``python -m baselines.analysis COMMAND``: ``report``, ``record``, ``video``,
+``info`` (docs/recording.md) and ``cpd``, ``probe``, ``knowledge``, ``prior-kl``
+(docs/knowledge.md)."""
 
 from __future__ import annotations
 
