@@ -40,6 +40,7 @@ STATISTICS: tuple[Statistic, ...] = (
     Statistic("upright", "Basic", st.upright),
     Statistic("ball_control", "Football", st.ball_control),
     Statistic("possession", "Football", st.possession),
+    Statistic("ball_to_goal_velocity", "Football", st.ball_to_goal_velocity, "m/s"),
     Statistic("pass_frequency", "Football", st.pass_frequency),
     Statistic("pass_range", "Football", st.pass_range),
     Statistic("passes_10m", "Football", st.passes_10m, "per 90 s"),

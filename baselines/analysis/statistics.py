@@ -97,6 +97,22 @@ def possession(rec: Recording) -> np.ndarray:
     return np.array([np.mean(owner == k) for k in range(2)])
 
 
+def ball_to_goal_velocity(rec: Recording) -> np.ndarray:
+    """Ball-to-goal velocity: average velocity of the ball toward the centre of the goal the
+    team attacks (horizontal projection on the unit vector from the ball to that goal), m/s
+    (paper Sec. 7, Fig. "ablation" C: "the average velocity of the ball to the goal")."""
+    ball = np.asarray(rec.ball_pos, np.float64)[STEPS, :2]
+    vel = np.asarray(rec.ball_vel, np.float64)[STEPS, :2]
+    length = np.asarray(rec.pitch, np.float64)[STEPS, 0]
+    out = np.zeros(2)
+    for k in range(2):
+        goal = np.stack([rec.attack_sign(k) * length / 2, np.zeros_like(length)], axis=1)
+        to_goal = goal - ball
+        unit = to_goal / np.maximum(np.linalg.norm(to_goal, axis=1, keepdims=True), 1e-9)
+        out[k] = float(np.mean(np.einsum("td,td->t", unit, vel)))
+    return out
+
+
 def _touch_counts(rec: Recording) -> np.ndarray:
     counts = np.zeros(2)
     for touch in events.touches(rec):

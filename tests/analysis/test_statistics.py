@@ -125,3 +125,13 @@ def test_touch_in_goal_step_belongs_to_the_old_segment() -> None:
     (tr,) = events.transitions(rec)
     assert tr.range == pytest.approx(12.0 * 39 / 40)
     assert [t.player for t in events.scoring_touches(rec)] == [1]
+
+
+def test_ball_to_goal_velocity_is_positive_for_the_attacking_team() -> None:
+    stage = Stage(101)  # pitch 40 m long: home attacks the goal at x = +20
+    stage.kick(0, 0, (10.0, 0.0), 100)  # along the axis toward the home team's target
+    rec = stage.build()
+    speed = 10.0 / (100 * stage.dt)
+    np.testing.assert_allclose(st.ball_to_goal_velocity(rec), [speed, -speed])
+    still = Stage(50).build()
+    np.testing.assert_allclose(st.ball_to_goal_velocity(still), [0.0, 0.0])
