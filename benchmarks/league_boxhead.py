@@ -16,12 +16,16 @@
     python benchmarks/league_boxhead.py --workdir runs/league_boxhead --no-train --matches 64
 
 Writes ``WORKDIR/benchmark.json``; ``--jobs 2`` plays the four series in two processes.
+``--ship`` copies the measured top agent into the package as ``football_env/data/
+league_boxhead.json|safetensors`` (the ``league_boxhead`` policy and evaluator) with its
+provenance (command, run summary, code version, these measurements).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -79,6 +83,25 @@ def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 
             "seconds": seconds}
 
 
+def ship(workdir: Path, report: dict[str, Any], command: str) -> Path:
+    """Copies ``workdir``'s best agent into ``football_env/data`` with its provenance."""
+    import football_env
+    from baselines.common.files import write_json
+
+    out = Path(football_env.__file__).parent / "data" / "league_boxhead"
+    out.parent.mkdir(exist_ok=True)
+    meta = json.loads((workdir / "best_agent.json").read_text())
+    version = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
+                             text=True, cwd=Path(__file__).parent).stdout.strip()
+    meta["provenance"] = {"command": command, "env_steps": meta.get("env_steps"),
+                          "elo": meta.get("elo"), "code_version": version or "unknown",
+                          "run": report["summary"],
+                          "benchmark": {k: v for k, v in report.items() if k != "summary"}}
+    shutil.copyfile(workdir / "best_agent.safetensors", out.with_suffix(".safetensors"))
+    write_json(out.with_suffix(".json"), meta)
+    return out.with_suffix(".json")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -88,6 +111,8 @@ def main() -> None:
     p.add_argument("--matches", type=int, default=64)
     p.add_argument("--seconds", type=float, default=90.0, help="match length (paper: 90 s)")
     p.add_argument("--jobs", type=int, default=1, help="processes playing the series")
+    p.add_argument("--ship", action="store_true",
+                   help="copy the top agent into football_env/data (league_boxhead)")
     args = p.parse_args()
     if not args.no_train:
         cmd = [sys.executable, "-m", "baselines.stage3", "--walker", "boxhead",
@@ -108,6 +133,10 @@ def main() -> None:
             report[key] = future.result()
             print(key, json.dumps(report[key]), flush=True)
     (args.workdir / "benchmark.json").write_text(json.dumps(report, indent=1))
+    if args.ship:
+        command = ("python -m baselines.stage3 --walker boxhead --population 4 --minutes "
+                   f"{report['summary']['elapsed_s'] / 60:.0f} --workdir {args.workdir}")
+        print("shipped", ship(args.workdir, report, command))
 
 
 if __name__ == "__main__":
