@@ -71,9 +71,9 @@ class Stage3Config:
     crossover_rate: float = 0.5
     mutation_rate: float = 0.5
     lr_range: tuple[float, float] = (1e-4, 1e-3)  # initial policy / critic learning rates
-    # Starting weights alpha of named reward channels, replacing the ablation's defaults
-    # (PBT then samples within a factor 2 and mutates them).
-    channel_alphas: dict[str, float] = field(default_factory=dict)
+    # Starting alpha / gamma of named reward channels, replacing the ablation's defaults
+    # (PBT then samples around them and mutates them), e.g. {"scoring": {"alpha": 3.0}}.
+    channel_settings: dict[str, dict[str, float]] = field(default_factory=dict)
     mpo: dict[str, Any] = field(default_factory=dict)
 
     # --- Priors and generations (Sec. 3.4, 4.1).
@@ -93,16 +93,22 @@ class Stage3Config:
         self.priors = tuple(self.priors)
         self.lr_range = (float(self.lr_range[0]), float(self.lr_range[1]))
         names = {c.name for c in ABLATIONS[self.ablation]["channels"]}
-        unknown = sorted(set(self.channel_alphas) - names)
+        unknown = sorted(set(self.channel_settings) - names)
         if unknown:
-            raise ValueError(f"channel_alphas names channels {unknown} that the "
+            raise ValueError(f"channel_settings names channels {unknown} that the "
                              f"{self.ablation!r} ablation does not use; it has {sorted(names)}")
-        if any(not a > 0 for a in self.channel_alphas.values()):
-            raise ValueError(f"channel_alphas must be positive, got {self.channel_alphas}")
+        for name, setting in self.channel_settings.items():
+            if set(setting) - {"alpha", "gamma"}:
+                raise ValueError(f"channel_settings[{name!r}] may set 'alpha' and 'gamma', "
+                                 f"got {sorted(setting)}")
+            if not setting.get("alpha", 1.0) > 0 or not 0 < setting.get("gamma", 0.5) < 1:
+                raise ValueError(f"channel_settings[{name!r}]: alpha must be positive and "
+                                 f"gamma in (0, 1), got {setting}")
 
     @property
     def channels(self) -> tuple[RewardChannel, ...]:
-        return tuple(dataclasses.replace(c, alpha=float(self.channel_alphas.get(c.name, c.alpha)))
+        return tuple(dataclasses.replace(c, **{k: float(v) for k, v in
+                                               self.channel_settings.get(c.name, {}).items()})
                      for c in ABLATIONS[self.ablation]["channels"])
 
     @property
@@ -165,17 +171,26 @@ def tiny(**overrides: Any) -> Stage3Config:
 def boxhead(**overrides: Any) -> Stage3Config:
     """Default: a BoxHead 1v1 population of 4 on 2 CPUs (short matches, small networks).
 
-    The dense shaping channels start at weight 1 (not football's 0.01), learning rates at
-    5e-4..2e-3 and the mean trust region at 0.05: measured on one agent trained against the
-    random evaluator for 6 minutes, the football defaults (0.01, 1e-4..1e-3, 0.01) moved it
-    *away* from the ball for 25k env steps (closest-velocity-to-ball return -80 to -260 per
-    15 s match: the two sparse channels' untrained critic heads, weighted 1, outweigh the
-    shaping heads), while these settings reached +780 within 22k steps.
+    Starting points measured on 2 CPUs (``docs/league.md``, "Measured"):
+
+    * one agent trained against the random evaluator for 6 minutes: football's defaults
+      (shaping weights 0.01, learning rates 1e-4..1e-3, mean trust region 0.01) moved it
+      *away* from the ball for 25k env steps (closest-velocity-to-ball return -80 to -260 per
+      15 s match: the sparse channels' untrained critic heads, weighted 1, outweigh the
+      shaping heads); shaping weights 1, learning rates 1e-3 and a trust region of 0.05
+      reached +780 within 22k steps;
+    * a 90-minute population with both shaping weights 1 and football's short shaping
+      discounts (0.8-0.95) learnt to chase the ball but pushed it anywhere (Elo flat around
+      the random anchor); a long-horizon ball-to-goal channel (gamma 0.99) with the
+      ball-chasing weight at 0.3 and scoring at 3 was the best of three 25-minute single-
+      agent probes (3-0 in goals against random over 12 matches of 90 s).
     """
     kw: dict[str, Any] = dict(
         train_time_limit=15.0, eval_time_limit=30.0, eval_matches=8, eval_every_steps=60_000,
         eligible_steps=40_000, lr_range=(5e-4, 2e-3),
-        channel_alphas={"closest_velocity_to_ball": 1.0, "velocity_ball_to_goal": 1.0},
+        channel_settings={"scoring": {"alpha": 3.0},
+                          "closest_velocity_to_ball": {"alpha": 0.3, "gamma": 0.9},
+                          "velocity_ball_to_goal": {"alpha": 1.0, "gamma": 0.99}},
         mpo=dict(BOXHEAD_MPO),
     )
     kw.update(overrides)

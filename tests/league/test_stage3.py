@@ -112,21 +112,24 @@ def test_ablations_choose_channels_and_priors():
         tiny(ablation="nope")
 
 
-def test_channel_alphas_and_learning_rates_set_where_pbt_starts():
+def test_channel_settings_and_learning_rates_set_where_pbt_starts():
     from baselines.stage3.config import boxhead
 
     cfg = boxhead()
-    alphas = {c.name: c.alpha for c in cfg.channels}
-    assert alphas["closest_velocity_to_ball"] == 1.0 and alphas["scoring"] == 1.0
+    channels = {c.name: c for c in cfg.channels}
+    assert channels["velocity_ball_to_goal"].gamma == 0.99
+    assert channels["closest_velocity_to_ball"].alpha == 0.3
     specs = {s.name: s for s in cfg.pbt().specs}
-    assert (specs["alpha/velocity_ball_to_goal"].init_low,
-            specs["alpha/velocity_ball_to_goal"].init_high) == (0.5, 2.0)
+    assert (specs["alpha/scoring"].init_low, specs["alpha/scoring"].init_high) == (1.5, 6.0)
+    assert specs["gamma/velocity_ball_to_goal"].init_low == pytest.approx(0.98)
     assert (specs["policy_lr"].init_low, specs["policy_lr"].init_high) == (5e-4, 2e-3)
     assert tiny().channels[2].alpha == 0.01  # the football default elsewhere
     with pytest.raises(ValueError, match="territory"):
-        tiny(channel_alphas={"territory": 1.0})  # not a channel of the 'full' ablation
+        tiny(channel_settings={"territory": {"alpha": 1.0}})  # not in the 'full' ablation
     with pytest.raises(ValueError, match="positive"):
-        tiny(channel_alphas={"scoring": 0.0})
+        tiny(channel_settings={"scoring": {"alpha": 0.0}})
+    with pytest.raises(ValueError, match="may set"):
+        tiny(channel_settings={"scoring": {"beta": 1.0}})
 
 
 def test_drill_priors_hook_fails_fast_without_stage2():

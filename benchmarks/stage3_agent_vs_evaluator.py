@@ -1,0 +1,83 @@
+"""One Stage 3 BoxHead agent trained against a fixed evaluator: a quick probe of settings.
+
+Used to choose the ``boxhead`` preset's starting channel weights and discounts
+(``baselines.stage3.config.boxhead``, ``docs/league.md``): a single ``LeagueAgent`` (no
+population, no self-play) learns for ``--minutes`` against ``--opponent``, printing the mean
+per-channel returns of the last 4 training matches (15 s), then plays ``--eval-matches``
+deterministic 90 s matches against each of ``--eval-opponents`` (sides alternate).
+
+    python benchmarks/stage3_agent_vs_evaluator.py --minutes 25 \\
+        --theta '{"alpha/closest_velocity_to_ball": 0.3, "alpha/velocity_ball_to_goal": 1.0,
+                  "gamma/velocity_ball_to_goal": 0.99, "gamma/closest_velocity_to_ball": 0.9,
+                  "alpha/scoring": 3.0, "policy_lr": 1e-3, "critic_lr": 1e-3}' \\
+        --mpo '{"epsilon_mean": 0.05}'
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import torch
+
+import football_env
+from baselines.league.agent import LeagueAgent
+from baselines.league.evaluators import evaluator_team
+from baselines.league.match import play_match
+from baselines.league.pbt import sample_hyperparameters
+from baselines.stage3.config import boxhead
+from baselines.stage3.train import make_env, mpo_config
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--minutes", type=float, default=25.0)
+    p.add_argument("--opponent", default="random", help="evaluator trained against")
+    p.add_argument("--theta", default="{}", help="JSON: theta^h entries to fix")
+    p.add_argument("--mpo", default="{}", help="JSON: MPO settings over the boxhead preset")
+    p.add_argument("--eval-matches", type=int, default=12)
+    p.add_argument("--eval-opponents", nargs="+", default=["random", "chaser"])
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    cfg = boxhead(mpo={**boxhead().mpo, **json.loads(args.mpo)}, seed=args.seed)
+    env = make_env(cfg.to_dict())
+    mpo = mpo_config(cfg, env.observation_space("home_0"))
+    theta = sample_hyperparameters(cfg.pbt(), np.random.default_rng(args.seed))
+    theta.update(json.loads(args.theta))
+    agent = LeagueAgent("probe", env.observation_space("home_0"), env.action_space("home_0"),
+                        mpo, theta, [], args.seed)
+    start, returns, m = time.monotonic(), [], 0
+    while time.monotonic() - start < args.minutes * 60:
+        team = agent.team(record=True)
+        out = play_match(env, team, evaluator_team(args.opponent, env, seed=m), seed=m,
+                         observers=[team.observe])
+        agent.env_steps += team.steps
+        agent.learn()
+        returns.append(team.channel_returns.mean(0))
+        m += 1
+        if m % 4 == 0:
+            print(f"{time.monotonic() - start:6.0f} s  {agent.env_steps} env steps  returns "
+                  f"{np.round(np.mean(returns[-4:], axis=0), 2).tolist()}  score {out.score}",
+                  flush=True)
+    env90 = football_env.parallel_env(walker="boxhead", team_size=1, time_limit=90.0)
+    for opponent in args.eval_opponents:
+        diffs = []
+        for k in range(args.eval_matches):
+            ours = agent.team(record=False, deterministic=True)
+            theirs = evaluator_team(opponent, env90, seed=777 + k)
+            home = k % 2 == 0
+            out = play_match(env90, *((ours, theirs) if home else (theirs, ours)),
+                             seed=777 + k)
+            diffs.append((out.score[0] - out.score[1]) * (1 if home else -1))
+        d = np.asarray(diffs, float)
+        se = d.std(ddof=1) / np.sqrt(len(d))
+        print(f"vs {opponent}: goal difference {d.mean():.2f} +- {se:.2f} (s.e.) over "
+              f"{len(d)} matches of 90 s; {json.dumps(theta)}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
