@@ -182,7 +182,7 @@ def boxhead(**overrides: Any) -> Stage3Config:
     * a 90-minute population with both shaping weights 1 and football's short shaping
       discounts (0.8-0.95) learnt to chase the ball but pushed it anywhere (Elo flat around
       the random anchor); a long-horizon ball-to-goal channel (gamma 0.99) with the
-      ball-chasing weight at 0.3 and scoring at 3 was the best of three 25-minute single-
+      ball-chasing weight at 0.3 and scoring at 3 was the better of two 25-minute single-
       agent probes (3-0 in goals against random over 12 matches of 90 s).
     """
     kw: dict[str, Any] = dict(
