@@ -189,61 +189,53 @@ class Stage3Run:
                                    self.action_space, self.mpo, self.thetas[k],
                                    self.prior_policies, self.config.seed * 1000 + k)
 
+    def _restored_agent(self, k: int) -> Any:
+        """A new learner ``k`` from ``agents/<name>.<n>.pt`` of the last checkpoint (a fresh
+        agent before the first): what the dead one learned and stored since then is lost."""
+        agent = self._new_agent(k)
+        if self.agent_files:
+            self.backend.call(agent, "load", str(self.workdir / "agents" / self.agent_files[k]))
+            self.backend.call(agent, "set_hyperparameters", self.thetas[k])
+        return agent
+
     def _call(self, k: int, method: str, *args: Any) -> Any:
         return self._map_agents([(k, method, args)])[0]
 
     def _map_agents(self, calls: Sequence[tuple[int, str, tuple]]) -> list[Any]:
-        """Runs calls on the agents (learners); a dead learner actor is replaced from its last
-        checkpoint (a fresh agent before the first) and the calls resubmitted (up to 3
-        times). Every agent method the orchestrator maps is safe to repeat."""
-        for attempt in range(4):
-            try:
-                return self.backend.map([(self.agents[k], m, a) for k, m, a in calls])
-            except Exception as error:  # noqa: BLE001 - re-raised unless a learner died
-                if attempt == 3 or not self.backend.is_failure(error):
-                    raise
-                self._replace_dead_agents()
-        raise AssertionError("unreachable")
-
-    def _replace_dead_agents(self) -> None:
-        """Learners whose actor died restart from ``agents/<name>.<n>.pt`` of the last
-        checkpoint: what they learned and stored since then is lost."""
-        for k, agent in enumerate(self.agents):
-            try:
-                self.backend.call(agent, "ping")
-            except Exception as error:  # noqa: BLE001
-                if not self.backend.is_failure(error):
-                    raise
-                self.agents[k] = self._new_agent(k)
-                if self.agent_files:
-                    path = str(self.workdir / "agents" / self.agent_files[k])
-                    self.backend.call(self.agents[k], "load", path)
-                    self.backend.call(self.agents[k], "set_hyperparameters", self.thetas[k])
-                self.counters["learners_replaced"] += 1
+        """Runs calls on the agents (learners); a dead learner is restored from the last
+        checkpoint and the calls resubmitted. Every agent method mapped is safe to repeat."""
+        return self._resilient(
+            lambda: self.backend.map([(self.agents[k], m, a) for k, m, a in calls]),
+            self.agents, self._restored_agent, "learners_replaced")
 
     def _map_workers(self, calls: Sequence[tuple[str, tuple]]) -> list[Any]:
         """Runs calls round-robin on the workers; a dead worker is replaced and its calls
-        resubmitted (up to 3 times)."""
+        resubmitted."""
+        return self._resilient(
+            lambda: self.backend.map([(self.workers[c % len(self.workers)], m, a)
+                                      for c, (m, a) in enumerate(calls)]),
+            self.workers, self._new_worker, "workers_replaced")
+
+    def _resilient(self, submit: Callable[[], list[Any]], actors: list[Any],
+                   replace: Callable[[int], Any], counter: str) -> list[Any]:
+        """``submit()``; when an actor of ``actors`` died (``backend.is_failure``), every dead
+        one is replaced in place by ``replace(k)`` (counted in ``counters[counter]``) and the
+        calls resubmitted, up to 3 times."""
         for attempt in range(4):
-            n = len(self.workers)
             try:
-                return self.backend.map([(self.workers[c % n], m, a)
-                                         for c, (m, a) in enumerate(calls)])
-            except Exception as error:  # noqa: BLE001 - re-raised unless a worker died
+                return submit()
+            except Exception as error:  # noqa: BLE001 - re-raised unless an actor died
                 if attempt == 3 or not self.backend.is_failure(error):
                     raise
-                self._replace_dead_workers()
+            for k, actor in enumerate(actors):
+                try:
+                    self.backend.call(actor, "ping")
+                except Exception as error:  # noqa: BLE001
+                    if not self.backend.is_failure(error):
+                        raise
+                    actors[k] = replace(k)
+                    self.counters[counter] += 1
         raise AssertionError("unreachable")
-
-    def _replace_dead_workers(self) -> None:
-        for k, worker in enumerate(self.workers):
-            try:
-                self.backend.call(worker, "ping")
-            except Exception as error:  # noqa: BLE001
-                if not self.backend.is_failure(error):
-                    raise
-                self.workers[k] = self._new_worker(k)
-                self.counters["workers_replaced"] += 1
 
     # ------------------------------------------------------------------ the loop
     def elapsed(self) -> float:
