@@ -175,10 +175,10 @@ def boxhead(**overrides: Any) -> Stage3Config:
 
     * one agent trained against the random evaluator for 6 minutes: football's defaults
       (shaping weights 0.01, learning rates 1e-4..1e-3, mean trust region 0.01) moved it
-      *away* from the ball for 25k env steps (closest-velocity-to-ball return -80 to -260 per
-      15 s match; our reading, not tested: the sparse channels' untrained critic heads,
-      weighted 1, outweigh the shaping heads); shaping weights 1, learning rates 1e-3 and
-      a trust region of 0.05 reached +780 within 22k steps;
+      *away* from the ball for its first ~11k env steps (closest-velocity-to-ball return -76
+      to -259 per 15 s match; our reading, not tested: the sparse channels' untrained critic
+      heads, weighted 1, outweigh the shaping heads) and reached 100-300 by 25k; shaping
+      weights 1, learning rates 1e-3 and a trust region of 0.05 reached +780 by 22k steps;
     * a 90-minute population with both shaping weights 1 and football's short shaping
       discounts (0.8-0.95) learnt to chase the ball but pushed it anywhere (Elo flat around
       the random anchor); a long-horizon ball-to-goal channel (gamma 0.99) with the
