@@ -63,7 +63,6 @@ def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 
             ours = evaluator_team(spec, env, seed + m)
             theirs = evaluator_team(opponent, env, seed + 10_000 + m)
             out = play_match(env, *((ours, theirs) if home else (theirs, ours)), seed=seed + m)
-            env.finish()
             side = 0 if home else 1
             goals.append((out.score[side], out.score[1 - side]))
             diffs.append(goals[-1][0] - goals[-1][1])

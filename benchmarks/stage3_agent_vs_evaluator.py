@@ -4,7 +4,8 @@ Used to choose the ``boxhead`` preset's starting channel weights and discounts
 (``baselines.stage3.config.boxhead``, ``docs/league.md``): a single ``LeagueAgent`` (no
 population, no self-play) learns for ``--minutes`` against ``--opponent``, printing the mean
 per-channel returns of the last 4 training matches (15 s), then plays ``--eval-matches``
-deterministic 90 s matches against each of ``--eval-opponents`` (sides alternate).
+deterministic 90 s matches against each of ``--eval-opponents`` (sides alternate) with
+the league's own evaluation (``MatchWorker.eval_match``).
 
     python benchmarks/stage3_agent_vs_evaluator.py --minutes 25 \\
         --theta '{"alpha/closest_velocity_to_ball": 0.3, "alpha/velocity_ball_to_goal": 1.0,
@@ -16,19 +17,22 @@ deterministic 90 s matches against each of ``--eval-opponents`` (sides alternate
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import functools
 import json
 import time
 
 import numpy as np
 import torch
 
-import football_env
 from baselines.league.agent import LeagueAgent
 from baselines.league.evaluators import evaluator_team
 from baselines.league.match import play_match
 from baselines.league.pbt import sample_hyperparameters
+from baselines.league.worker import MatchWorker
 from baselines.stage3.config import boxhead
 from baselines.stage3.train import make_env, mpo_config
+from football_env.constants import EVALUATION_TIME_LIMIT
 
 
 def main() -> None:
@@ -63,20 +67,17 @@ def main() -> None:
             print(f"{time.monotonic() - start:6.0f} s  {agent.env_steps} env steps  returns "
                   f"{np.round(np.mean(returns[-4:], axis=0), 2).tolist()}  score {out.score}",
                   flush=True)
-    env90 = football_env.parallel_env(walker="boxhead", team_size=1, time_limit=90.0)
+    # Evaluation as the league's Elo rounds play it (MatchWorker.eval_match), in 90 s matches.
+    worker = MatchWorker(functools.partial(make_env, dataclasses.replace(
+        cfg, eval_time_limit=EVALUATION_TIME_LIMIT).to_dict()), args.seed)
+    spec = agent.policy_spec()
     for opponent in args.eval_opponents:
-        diffs = []
-        for k in range(args.eval_matches):
-            ours = agent.team(record=False, deterministic=True)
-            theirs = evaluator_team(opponent, env90, seed=777 + k)
-            home = k % 2 == 0
-            out = play_match(env90, *((ours, theirs) if home else (theirs, ours)),
-                             seed=777 + k)
-            diffs.append((out.score[0] - out.score[1]) * (1 if home else -1))
-        d = np.asarray(diffs, float)
+        d = np.asarray([worker.eval_match(spec, opponent, k % 2 == 0, 777 + k)[1]
+                        for k in range(args.eval_matches)], float)
         se = d.std(ddof=1) / np.sqrt(len(d))
         print(f"vs {opponent}: goal difference {d.mean():.2f} +- {se:.2f} (s.e.) over "
-              f"{len(d)} matches of 90 s; {json.dumps(theta)}", flush=True)
+              f"{len(d)} matches of {EVALUATION_TIME_LIMIT:.0f} s; {json.dumps(theta)}",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,12 @@ from __future__ import annotations
 import numpy as np
 
 from baselines.analysis import events
-from baselines.analysis.geometry import ball_distances, grid_for, horizontal_speed
+from baselines.analysis.geometry import (
+    ball_distances,
+    goal_centre,
+    grid_for,
+    horizontal_speed,
+)
 from baselines.analysis.recording import Recording
 
 CLOSE_DISTANCE = 2.0  # m, "within 2m of the ball"
@@ -103,11 +108,9 @@ def ball_to_goal_velocity(rec: Recording) -> np.ndarray:
     (paper Sec. 7, Fig. "ablation" C: "the average velocity of the ball to the goal")."""
     ball = np.asarray(rec.ball_pos, np.float64)[STEPS, :2]
     vel = np.asarray(rec.ball_vel, np.float64)[STEPS, :2]
-    length = np.asarray(rec.pitch, np.float64)[STEPS, 0]
     out = np.zeros(2)
     for k in range(2):
-        goal = np.stack([rec.attack_sign(k) * length / 2, np.zeros_like(length)], axis=1)
-        to_goal = goal - ball
+        to_goal = goal_centre(float(rec.pitch[0, 0]), rec.attack_sign(k)) - ball
         unit = to_goal / np.maximum(np.linalg.norm(to_goal, axis=1, keepdims=True), 1e-9)
         out[k] = float(np.mean(np.einsum("td,td->t", unit, vel)))
     return out

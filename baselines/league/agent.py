@@ -114,7 +114,7 @@ class LeagueAgent:
     # ------------------------------------------------------------------ acting and learning
     def team(self, record: bool = True, deterministic: bool = False) -> AgentTeam:
         """This agent's team acting with its current actor (recording into its own replay;
-        call :meth:`count` with the team's steps after the match)."""
+        add the team's ``steps`` to :attr:`env_steps` after the match)."""
         return AgentTeam(self.actor, self.config, self.replay.add if record else None,
                          deterministic)
 
