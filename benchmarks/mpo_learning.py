@@ -49,7 +49,7 @@ def run_mpo(env_id: str, steps: int, eval_every: int, episodes: int, seed: int,
         extra = dict(use_lstm=True, sequence_length=10, sequence_period=5, burn_in=5,
                      lstm_size=128, batch_size=16)
     cfg = control_config(seed=seed, eval_every=eval_every, eval_episodes=episodes, **extra)
-    trainer = Trainer(lambda: gym.make(env_id), cfg)
+    trainer = Trainer(env_id, cfg)
     start = time.time()
     history = trainer.train(steps, progress=False)
     return {"algo": "MPO" + ("-LSTM" if lstm else ""), "curve": history.evals,

@@ -24,6 +24,9 @@ def _parser(default_env: str) -> argparse.ArgumentParser:
     p.add_argument("--env", default=default_env, help="Gymnasium env id (Box actions)")
     p.add_argument("--steps", type=int, default=30_000, help="environment steps to train for")
     p.add_argument("--seed", type=int, default=0, help="seed of networks, replay and envs")
+    p.add_argument("--num-envs", type=int, default=1,
+                   help="envs acting in lock-step in one vector env (this suite's ids step "
+                        "them in native threads)")
     p.add_argument("--lstm", action="store_true",
                    help="LSTM policy and critic trained on sequences with burn-in")
     p.add_argument("--checkpoint-dir", default=None,
@@ -49,8 +52,6 @@ def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") ->
     from baselines.common.extras import require
 
     require("torch", "to train MPO")
-    import gymnasium as gym
-
     from baselines.mpo.presets import control_config, smoke_config
     from baselines.mpo.train import CHECKPOINT_NAME, Trainer
 
@@ -58,10 +59,10 @@ def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") ->
                      lstm_size=128, batch_size=16) if args.lstm else {}
     make = smoke_config if args.smoke else control_config
     steps = 2_000 if args.smoke else args.steps
-    cfg = make(seed=args.seed, checkpoint_every=args.checkpoint_every,
+    cfg = make(seed=args.seed, checkpoint_every=args.checkpoint_every, num_envs=args.num_envs,
                eval_every=0 if args.smoke else args.eval_every, **recurrent)
     out = Path(args.checkpoint_dir or default_checkpoint_dir(args.env, args.seed))
-    trainer = Trainer(lambda: gym.make(args.env), cfg, checkpoint_dir=out)
+    trainer = Trainer(args.env, cfg, checkpoint_dir=out)
     before = trainer.evaluate(3) if args.smoke else None
     history = trainer.train(steps, progress=not args.no_progress)
     final = trainer.evaluate(cfg.eval_episodes)

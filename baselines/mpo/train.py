@@ -1,9 +1,17 @@
-"""Single-process training loop: Gymnasium envs -> Actor -> SequenceAdder -> replay -> Learner.
+"""Single-process training loop: a Gymnasium vector env -> Actor -> SequenceAdder -> replay ->
+Learner.
 
 The loop is deliberately simple (one process, ``num_envs`` independent agents stepped in
-lock-step) but keeps the seams a distributed runtime needs: acting, replay and learning only
-talk through ``Actor.act``/``Actor.load_policy``, ``SequenceReplay.add``/``sample`` and
-``Learner.step``.
+lock-step through one ``gymnasium.vector.VectorEnv``, acting in one batched forward pass) but
+keeps the seams a distributed runtime needs: acting, replay and learning only talk through
+``Actor.act``/``Actor.load_policy``, ``SequenceReplay.add``/``sample`` and ``Learner.step``.
+
+Environments (:func:`make_vector_env`): this suite's ids (football and drills) are built by
+``gym.make_vec``, which steps their copies in native threads in one process
+(``football_env.vector``, ``drills.vector``); any other id or a factory runs in Gymnasium's
+``SyncVectorEnv``. Autoreset is disabled: the trainer resets an
+ended env itself with the seed ``seed + 1000 i + episodes``, so the trajectories are those of
+``num_envs`` single envs with those seeds whichever vector env steps them.
 
 Replay ratio bookkeeping: the number of learner updates due is a pure function of the number
 of environment steps (``updates_due``), so a run resumed from a checkpoint performs exactly the
@@ -39,7 +47,7 @@ import functools
 import json
 import os
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,6 +55,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+from gymnasium.vector import AutoresetMode
 
 from baselines.common.files import atomic_path, remove_stale_temporaries
 from baselines.common.progress import progress as progress_bar
@@ -55,6 +64,7 @@ from baselines.mpo.config import ENV_REWARD, MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
 from baselines.mpo.priors import PriorPolicy
 from baselines.mpo.replay import SequenceAdder, SequenceReplay
+from football_env import VECTOR_ENTRY_POINTS
 from football_env.rewards import channel_key
 
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -71,22 +81,40 @@ def _reward_sources(channels: tuple[RewardChannel, ...]) -> tuple[str | None, ..
 
 
 def extract_rewards(
-    reward: float, info: dict[str, Any], channels: Sequence[RewardChannel]
+    reward: float | np.ndarray, info: Mapping[str, Any], channels: Sequence[RewardChannel]
 ) -> np.ndarray:
-    """Per-channel rewards: the env's scalar ``reward`` for the channel named ``ENV_REWARD``
+    """Per-channel rewards: the env's ``reward`` for the channel named ``ENV_REWARD``
     (``"reward"``), else the info's flat key ``rewards.channel_key(name)``
-    (``info["reward_<name>"]``). ``ENV_REWARD`` always means the scalar reward: an env
-    channel literally named ``"reward"`` (info key ``reward_reward``) is not read for it."""
+    (``info["reward_<name>"]``). ``ENV_REWARD`` always means the env's reward: an env
+    channel literally named ``"reward"`` (info key ``reward_reward``) is not read for it.
+
+    One env step (a scalar reward and its info) gives ``[C]``; a vector env step (rewards
+    ``[N]`` and Gymnasium's batched infos, every key an ``[N]`` array) gives ``[N, C]``."""
     sources = _reward_sources(tuple(channels))
-    out = np.empty(len(sources), np.float32)
+    columns = []
     for i, key in enumerate(sources):
-        if key is None:
-            out[i] = reward
-        elif key in info:
-            out[i] = info[key]
-        else:
+        if key is not None and key not in info:
             raise KeyError(f"reward channel {channels[i].name!r}: no info[{key!r}]")
-    return out
+        columns.append(reward if key is None else info[key])
+    return np.stack(np.broadcast_arrays(*columns), axis=-1).astype(np.float32)
+
+
+def make_vector_env(env: str | Callable[[], gym.Env], num_envs: int,
+                    env_kwargs: Mapping[str, Any] | None = None) -> gym.vector.VectorEnv:
+    """``num_envs`` copies of ``env`` (an id with keywords ``env_kwargs``, or a factory) with
+    autoreset disabled: this suite's ids (``football_env.VECTOR_ENTRY_POINTS``) through
+    ``gym.make_vec`` and their ``vector_entry_point`` (native threads, one process), anything
+    else through Gymnasium's ``SyncVectorEnv``."""
+    mode = AutoresetMode.DISABLED
+    kwargs = dict(env_kwargs or {})
+    if isinstance(env, str):
+        if env in VECTOR_ENTRY_POINTS:
+            return gym.make_vec(env, num_envs, vectorization_mode="vector_entry_point",
+                                autoreset_mode=mode, **kwargs)
+        env = functools.partial(gym.make, env, **kwargs)
+    elif kwargs:
+        raise ValueError("env_kwargs go with an env id, not a factory")
+    return gym.vector.SyncVectorEnv([env] * num_envs, autoreset_mode=mode)
 
 
 def updates_due(env_steps: int, config: MPOConfig) -> int:
@@ -124,28 +152,39 @@ class History:
     train_returns: list[tuple[int, float]] = field(default_factory=list)
 
 
-def _stack(obs_list: list[Any]) -> Any:
-    if isinstance(obs_list[0], dict):
-        return {k: np.stack([o[k] for o in obs_list]) for k in obs_list[0]}
-    return np.stack(obs_list)
+def _row(obs: Any, i: int) -> Any:
+    """Env ``i``'s observation in a batched (array or dict of arrays) observation."""
+    return {k: v[i] for k, v in obs.items()} if isinstance(obs, dict) else obs[i]
+
+
+def _batch_of_one(obs: Any) -> Any:
+    return {k: v[None] for k, v in obs.items()} if isinstance(obs, dict) else obs[None]
 
 
 class Trainer:
-    """Runs MPO on ``config.num_envs`` copies of an environment, with checkpoint/resume."""
+    """Runs MPO on ``config.num_envs`` copies of an environment, with checkpoint/resume.
+
+    ``env``: a Gymnasium id with keywords ``env_kwargs`` (the suite's ids step their copies
+    in threads, see :func:`make_vector_env`) or a factory of single envs; ``eval_env_fn``
+    builds the evaluation env (default: one more such env)."""
 
     def __init__(
         self,
-        env_fn: Callable[[], gym.Env],
+        env: str | Callable[[], gym.Env],
         config: MPOConfig,
         checkpoint_dir: str | os.PathLike[str] | None = None,
         priors: Sequence[PriorPolicy] = (),
         eval_env_fn: Callable[[], gym.Env] | None = None,
+        env_kwargs: Mapping[str, Any] | None = None,
     ) -> None:
         self.config = config
         torch.manual_seed(config.seed)
-        self.envs = [env_fn() for _ in range(config.num_envs)]
-        self.eval_env = (eval_env_fn or env_fn)()
-        obs_space, act_space = self.envs[0].observation_space, self.envs[0].action_space
+        self.envs = make_vector_env(env, config.num_envs, env_kwargs)
+        if eval_env_fn is None:
+            eval_env_fn = (functools.partial(gym.make, env, **(env_kwargs or {}))
+                           if isinstance(env, str) else env)
+        self.eval_env = eval_env_fn()
+        obs_space, act_space = self.envs.single_observation_space, self.envs.single_action_space
         if not isinstance(act_space, gym.spaces.Box):
             raise TypeError("MPO here supports Box action spaces only")
         self.learner = Learner(obs_space, act_space, config, priors)
@@ -153,7 +192,8 @@ class Trainer:
         self.actor.load_policy(self.learner.policy_state_dict())
         self.replay = SequenceReplay(config.replay_capacity)
         self.adders = [
-            SequenceAdder(config.stored_length, config.sequence_period) for _ in self.envs
+            SequenceAdder(config.stored_length, config.sequence_period)
+            for _ in range(config.num_envs)
         ]
         self.rng = np.random.default_rng(config.seed)
         self.counters = Counters()
@@ -166,10 +206,14 @@ class Trainer:
                 self.load_checkpoint(self.checkpoint_path)
 
     # ----------------------------------------------------------------------------- acting
-    def _reset_env(self, i: int) -> Any:
-        seed = self.config.seed + 1_000 * i + self.counters.episodes
-        obs, _ = self.envs[i].reset(seed=seed)
-        return obs
+    def _episode_seed(self, i: int) -> int:
+        """The seed of env ``i``'s next episode."""
+        return self.config.seed + 1_000 * i + self.counters.episodes
+
+    def close(self) -> None:
+        """Closes the environments (and the vector env's threads)."""
+        self.envs.close()
+        self.eval_env.close()
 
     def evaluate(self, episodes: int) -> float:
         """Mean undiscounted env return of the deterministic (mean) policy."""
@@ -178,7 +222,7 @@ class Trainer:
             obs, _ = self.eval_env.reset(seed=10_000_000 + self.config.seed * 1_000 + e)
             state, total, done = self.actor.initial_state(1), 0.0, False
             while not done:
-                out = self.actor.act(_stack([obs]), state, deterministic=True)
+                out = self.actor.act(_batch_of_one(obs), state, deterministic=True)
                 state = out.state
                 obs, r, term, trunc, _ = self.eval_env.step(out.env_action[0])
                 total += float(r)
@@ -194,8 +238,8 @@ class Trainer:
     ) -> History:
         """Trains until ``total_env_steps`` (counting steps already done before a resume)."""
         cfg, c = self.config, self.counters
-        n = len(self.envs)
-        obs = [self._reset_env(i) for i in range(n)]
+        n = self.envs.num_envs
+        obs, _ = self.envs.reset(seed=[self._episode_seed(i) for i in range(n)])
         state = self.actor.initial_state(n)
         ep_return = np.zeros(n)
         bar = progress_bar(total=total_env_steps, initial=c.env_steps, disable=not progress,
@@ -203,27 +247,28 @@ class Trainer:
         due_since: int | None = None  # env steps when a checkpoint fell due, if pending
         at_episode_ends: bool | None = None  # did the last step end every env's episode?
         while c.env_steps < total_env_steps:
-            out = self.actor.act(_stack(obs), state)
-            done = np.zeros(n, bool)
-            for i, env in enumerate(self.envs):
-                next_obs, r, term, trunc, info = env.step(out.env_action[i])
+            out = self.actor.act(obs, state)
+            next_obs, reward, term, trunc, infos = self.envs.step(out.env_action)
+            rewards = extract_rewards(reward, infos, cfg.channels)
+            done = np.logical_or(term, trunc)
+            seeds: list[int | None] = [None] * n
+            ep_return += reward
+            for i in range(n):
                 row = [s[i].numpy() for s in state]
-                seqs = self.adders[i].add(
-                    obs[i], row, out.action[i], out.log_prob[i],
-                    extract_rewards(float(r), info, cfg.channels), 0.0 if term else 1.0,
-                )
-                ep_return[i] += float(r)
-                if term or trunc:
-                    seqs += self.adders[i].end_episode(next_obs, row)
+                seqs = self.adders[i].add(_row(obs, i), row, out.action[i], out.log_prob[i],
+                                          rewards[i], 0.0 if term[i] else 1.0)
+                if done[i]:
+                    seqs += self.adders[i].end_episode(_row(next_obs, i), row)
                     c.episodes += 1
                     self.history.train_returns.append((c.env_steps + n, float(ep_return[i])))
                     ep_return[i] = 0.0
-                    next_obs = self._reset_env(i)
-                    done[i] = True
-                obs[i] = next_obs
+                    seeds[i] = self._episode_seed(i)
                 for s in seqs:
                     self.replay.add(s)
                 c.sequences_added += len(seqs)
+            if done.any():
+                next_obs, _ = self.envs.reset(seed=seeds, options={"reset_mask": done})
+            obs = next_obs
             state = self.actor.reset_state(out.state, done)
             prev_steps = c.env_steps
             c.env_steps += n

@@ -75,7 +75,7 @@ def export_policy(
       agent: a ``baselines.mpo`` Trainer, Learner, Actor or PolicyNetwork (its online policy).
       action_space: the env's Box. Bounded boxes store their bounds (the NumPy policy clips and
         rescales into them, as ``baselines.mpo.Actor`` does); unbounded ones (an NPMP latent)
-        store none. Defaults to ``agent.envs[0].action_space`` for a Trainer.
+        store none. Defaults to ``agent.envs.single_action_space`` for a Trainer.
       walker, walker_version: the body the policy controls (contract 4).
       action_space_kind: ``"joints"`` or ``"npmp_latent"``; default from the bounds.
       metadata: extra JSON-serialisable keys (e.g. ``drill``, ``decoder_sha256``).
@@ -88,9 +88,9 @@ def export_policy(
     net = _policy_network(agent)
     if action_space is None:
         envs = getattr(agent, "envs", None)
-        if not envs:
+        if envs is None:
             raise ValueError("pass action_space= (the env's Box)")
-        action_space = envs[0].action_space
+        action_space = envs.single_action_space
     bounded = is_bounded(action_space)
     kind = action_space_kind or ("joints" if bounded else "npmp_latent")
     if kind not in ("joints", "npmp_latent"):

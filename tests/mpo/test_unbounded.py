@@ -127,13 +127,13 @@ def test_trains_through_the_npmp_latent_wrapper(tmp_path) -> None:
                        encoder_sizes=(16, 16), policy_head_sizes=(16,),
                        critic_head_sizes=(16, 16), num_samples=4)
     trainer = Trainer(make, cfg)
-    assert trainer.envs[0].action_space.shape == (60,) and not trainer.learner.bounded
+    assert trainer.envs.single_action_space.shape == (60,) and not trainer.learner.bounded
     trainer.train(80, progress=False)
     assert trainer.counters.learner_steps > 0
     actions = trainer.replay.sample(8, np.random.default_rng(0))["action"]
     assert np.abs(actions).max() > 1.5  # Latent samples ~ N(0, I) are stored unclipped.
     assert np.isfinite(trainer.last_stats["critic_loss"])
     assert drills.DRILLS  # The drill ids are registered by the import.
-    out = Actor(trainer.envs[0].observation_space, trainer.envs[0].action_space, cfg).act(
-        {k: v[None] for k, v in trainer.envs[0].reset(seed=0)[0].items()}, ())
+    out = Actor(trainer.envs.single_observation_space, trainer.envs.single_action_space, cfg).act(
+        {k: v[None] for k, v in trainer.eval_env.reset(seed=0)[0].items()}, ())
     assert out.env_action.shape == (1, 60)
