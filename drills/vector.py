@@ -21,6 +21,7 @@ from drills.base import DrillEnv
 from drills.dribble import DribbleEnv
 from drills.follow import FollowEnv
 from drills.kick_to_target import KickToTargetEnv
+from drills.prior import PriorObservation
 from drills.shoot import ShootEnv
 from football_env.vector import ChunkRunner, ThreadedSyncVectorEnv, replicate
 
@@ -38,7 +39,8 @@ class DrillVectorEnv(ThreadedSyncVectorEnv):
 
     def __init__(self, drill: type[DrillEnv], num_envs: int, num_threads: int | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 max_episode_steps: int | None = None, **overrides: Any):
+                 max_episode_steps: int | None = None, prior_view: bool = False,
+                 **overrides: Any):
         if max_episode_steps is not None:
             raise ValueError("max_episode_steps is not supported; use time_limit (seconds)")
         if overrides.get("render_mode") is not None:
@@ -49,6 +51,8 @@ class DrillVectorEnv(ThreadedSyncVectorEnv):
         runner = ChunkRunner(num_envs, num_threads)
         envs = replicate(drill(**overrides), num_envs, runner.chunks,
                          lambda env, share: env.replica(share))
+        if prior_view:
+            envs = [PriorObservation(env) for env in envs]
         super().__init__(envs, runner, autoreset_mode)
 
 

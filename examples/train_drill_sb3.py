@@ -31,13 +31,13 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import drills
 from baselines.common.files import atomic_path
 from baselines.common.progress import progress
 from football_env.rewards import channels_in
+from wrappers import SB3VecEnv
 
 ALGORITHMS = {"ppo": PPO, "sac": SAC}
 
@@ -71,8 +71,19 @@ class ProgressAndCheckpoint(BaseCallback):
         self.bar.close()
 
 
+def make_training_envs(env_id: str, n_envs: int, seed: int, shaping: dict[str, float],
+                       prior_view: bool, **overrides) -> VecEnv:
+    """``n_envs`` drills stepped by native threads in one process (the drill's
+    ``vector_entry_point``), as an SB3 ``VecEnv`` with episode statistics; drill i is seeded
+    ``seed + i``."""
+    venv = VecMonitor(SB3VecEnv.make(env_id, n_envs, shaping_weights=shaping,
+                                     prior_view=prior_view, **overrides))
+    venv.seed(seed)
+    return venv
+
+
 def make_env(env_id: str, shaping: dict[str, float], prior_view: bool, **overrides):
-    """Factory for ``make_vec_env``: the drill with shaping weights, optionally reduced."""
+    """Factory of one evaluation drill with shaping weights, optionally reduced."""
     def factory() -> gym.Env:
         env = gym.make(env_id, shaping_weights=shaping, **overrides)
         return drills.PriorObservation(env) if prior_view else env
@@ -136,7 +147,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     parser.add_argument("--env", default="HumanoidDribble-v0", choices=sorted(drills.DRILLS))
     parser.add_argument("--algo", default="ppo", choices=sorted(ALGORITHMS))
     parser.add_argument("--timesteps", type=int, default=1_000_000)
-    parser.add_argument("--n-envs", type=int, default=1, help=">1 uses subprocess envs")
+    parser.add_argument("--n-envs", type=int, default=1,
+                        help="drills stepped in lock-step by native threads in one process")
     parser.add_argument("--shaping", nargs="*", default=[], metavar="CHANNEL=WEIGHT",
                         help="shaping channels added to the reward")
     parser.add_argument("--prior-view", action="store_true",
@@ -164,8 +176,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             algo_kwargs.update(learning_starts=256, batch_size=64, buffer_size=4096,
                                train_freq=8)
     env_fn = make_env(args.env, parse_shaping(args.shaping), args.prior_view, **overrides)
-    vec_cls = SubprocVecEnv if args.n_envs > 1 else DummyVecEnv
-    venv = make_vec_env(env_fn, n_envs=args.n_envs, seed=args.seed, vec_env_cls=vec_cls)
+    venv = make_training_envs(args.env, args.n_envs, args.seed, parse_shaping(args.shaping),
+                              args.prior_view, **overrides)
     model = ALGORITHMS[args.algo]("MultiInputPolicy", venv, seed=args.seed, verbose=0,
                                   device="cpu", **algo_kwargs)
     path = args.out / "model.zip"

@@ -12,8 +12,8 @@ REPO = Path(__file__).resolve().parents[2]
 def test_train_drill_sb3_smoke(tmp_path):
     out = subprocess.run(
         [sys.executable, str(REPO / "examples" / "train_drill_sb3.py"), "--smoke",
-         "--env", "HumanoidFollow-v0", "--out", str(tmp_path)],
-        capture_output=True, text=True, timeout=120, cwd=REPO,
+         "--env", "HumanoidFollow-v0", "--n-envs", "2", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=300, cwd=REPO,
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert (tmp_path / "model.zip").stat().st_size > 0
@@ -23,18 +23,34 @@ def test_train_drill_sb3_smoke(tmp_path):
     assert "eval random   over 1 episode(s): return" in out.stdout and "fitness" in out.stdout
 
 
-def test_equal_smoke_returns_on_dribble_come_from_an_untouched_ball():
-    """Why ``--smoke --env HumanoidDribble-v0`` printed 62.617 for trained and random: the
-    reward (ball close to target) depends on the ball alone, which no policy reaches in 3 s;
-    the evaluation now reports touches and channel sums, which do tell the policies apart."""
+def _example():
     import importlib.util
-
-    import numpy as np
 
     spec = importlib.util.spec_from_file_location("train_drill_sb3",
                                                   REPO / "examples" / "train_drill_sb3.py")
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
+    return example
+
+
+def test_prior_view_training_envs_see_what_a_prior_sees():
+    import drills
+
+    example = _example()
+    venv = example.make_training_envs("HumanoidDribble-v0", 2, 0, {}, True, time_limit=1.0)
+    single = drills.PriorObservation(example.make_env("HumanoidDribble-v0", {}, False)())
+    assert list(venv.observation_space.spaces) == list(single.observation_space.spaces)
+    assert set(venv.reset()) == set(single.observation_space.spaces)
+    venv.close()
+
+
+def test_equal_smoke_returns_on_dribble_come_from_an_untouched_ball():
+    """Why ``--smoke --env HumanoidDribble-v0`` printed 62.617 for trained and random: the
+    reward (ball close to target) depends on the ball alone, which no policy reaches in 3 s;
+    the evaluation now reports touches and channel sums, which do tell the policies apart."""
+    import numpy as np
+
+    example = _example()
     env_fn = example.make_env("HumanoidDribble-v0", {}, False, time_limit=3.0)
     space = env_fn().action_space
 
