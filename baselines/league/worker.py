@@ -1,10 +1,11 @@
 """Match workers ("actors" of the paper's Fig. 5: they simulate the matches the orchestrator
 schedules) and the two runtimes that host them.
 
-A :class:`MatchWorker` owns a training and an evaluation environment. It receives policy
-specs (MPO config + weights, ``LeagueAgent.policy_spec``), plays a training match between
-two agents and returns the outcome with both sides' replay sequences, or plays an evaluation
-match of one agent against an evaluator. Learners never run inside a worker.
+A :class:`MatchWorker` owns a vector env of training matches and an evaluation environment.
+It receives policy specs (MPO config + weights, ``LeagueAgent.policy_spec``), plays a batch
+of training matches between pairs of agents at once (``baselines.league.batch``) and returns
+the outcomes with both sides' replay sequences, or plays an evaluation match of one agent
+against an evaluator. Learners never run inside a worker.
 
 Runtimes (:func:`make_backend`): ``local`` calls objects in-process; ``ray`` hosts workers and
 per-agent learners as Ray actors and runs a round's matches in parallel. Both expose
@@ -15,43 +16,36 @@ per-agent learners as Ray actors and runs a round's matches in parallel. Both ex
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 import torch
 
 from baselines.league.agent import AgentTeam
+from baselines.league.batch import MatchReport, play_training_matches
 from baselines.league.evaluators import evaluator_team
 from baselines.league.match import play_match
 from baselines.mpo.actor import Actor
 from baselines.mpo.config import MPOConfig
 
 
-@dataclass
-class MatchReport:
-    """A training match: home result, score, control steps, and per side the replay
-    sequences, env steps (players x steps) and mean per-channel returns."""
-
-    result: int
-    score: tuple[int, int]
-    steps: int
-    sequences: tuple[list[dict[str, np.ndarray]], list[dict[str, np.ndarray]]]
-    env_steps: tuple[int, int]
-    channel_returns: tuple[list[float], list[float]] = field(default=([], []))
-
-
 class MatchWorker:
-    """Plays matches for the orchestrator. ``env_fn(evaluation: bool)`` builds an env."""
+    """Plays matches for the orchestrator.
 
-    def __init__(self, env_fn: Callable[[bool], Any], seed: int = 0) -> None:
+    ``env_fn(evaluation: bool)`` builds a ParallelEnv (evaluation matches, and the spaces);
+    ``training_envs_fn(num_matches)`` builds ``(FootballSelfPlayVectorEnv with autoreset
+    disabled, NPMP decoder or None)`` for :meth:`train_matches` (one per batch size, kept).
+    """
+
+    def __init__(self, env_fn: Callable[[bool], Any], seed: int = 0,
+                 training_envs_fn: Callable[[int], tuple[Any, Any]] | None = None) -> None:
         torch.set_num_threads(1)
-        self.env = env_fn(False)
         self.eval_env = env_fn(True)
-        agent = self.env.possible_agents[0]
-        self.observation_space = self.env.observation_space(agent)
-        self.action_space = self.env.action_space(agent)
+        agent = self.eval_env.possible_agents[0]
+        self.observation_space = self.eval_env.observation_space(agent)
+        self.action_space = self.eval_env.action_space(agent)
         self.seed = seed
+        self.training_envs_fn = training_envs_fn
+        self._training_envs: dict[int, tuple[Any, Any]] = {}
 
     def _actor(self, spec: dict[str, Any], seed: int) -> tuple[Actor, MPOConfig]:
         config = MPOConfig.from_dict(spec["config"])
@@ -59,19 +53,22 @@ class MatchWorker:
         actor.load_policy(spec["weights"])
         return actor, config
 
-    def train_match(self, home: dict[str, Any], away: dict[str, Any], seed: int) -> MatchReport:
-        """A recorded match between two agents (sampled actions)."""
-        sinks: tuple[list, list] = ([], [])
-        teams = []
-        for side, spec in enumerate((home, away)):
-            actor, config = self._actor(spec, seed * 2 + side)
-            teams.append(AgentTeam(actor, config, sinks[side].append))
-        out = play_match(self.env, teams[0], teams[1], seed=seed,
-                         observers=[teams[0].observe, teams[1].observe])
-        return MatchReport(
-            out.result, out.score, out.steps, sinks, (teams[0].steps, teams[1].steps),
-            tuple(t.channel_returns.mean(0).tolist() for t in teams),
-        )
+    def train_matches(self, specs: Sequence[dict[str, Any]], pairs: Sequence[tuple[int, int]],
+                      seeds: Sequence[int]) -> list[MatchReport]:
+        """Recorded matches between agents ``pairs[k] = (home, away)`` (indices into the
+        policy ``specs``) with sampled actions, match k reset with ``seeds[k]``, all at once
+        (``baselines.league.batch``: one vector env, one batched call per agent and step);
+        agent i acts with one actor seeded ``2 * seeds[0] + i``."""
+        if self.training_envs_fn is None:
+            raise RuntimeError("this MatchWorker has no training_envs_fn: it plays "
+                               "evaluation matches only")
+        n = len(pairs)
+        if n not in self._training_envs:
+            self._training_envs[n] = self.training_envs_fn(n)
+        envs, decoder = self._training_envs[n]
+        actors, configs = zip(*(self._actor(spec, 2 * int(seeds[0]) + i)
+                                for i, spec in enumerate(specs)), strict=True)
+        return play_training_matches(envs, actors, configs, pairs, seeds, decoder)
 
     def eval_match(self, agent: dict[str, Any], evaluator: str, agent_home: bool,
                    seed: int) -> tuple[int, int]:

@@ -55,7 +55,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--backend", choices=("local", "ray"), default="local",
                    help="local: one process; ray: workers and learners as Ray actors")
-    p.add_argument("--workers", type=int, default=1, help="match workers (matches per round)")
+    p.add_argument("--workers", type=int, default=1, help="match workers")
+    p.add_argument("--matches-per-worker", type=int, default=None,
+                   help="training matches each worker plays at once in one vector env "
+                        "(matches per round = workers x this; default: the preset's)")
     p.add_argument("--ray-address", default=None,
                    help="ray.init(address=...) of an existing cluster (default: local instance)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -67,6 +70,7 @@ def config_from_args(args: argparse.Namespace) -> Any:
         "walker": args.walker, "team_size": args.team_size, "population": args.population,
         "minutes": args.minutes, "max_env_steps": args.max_env_steps, "ablation": args.ablation,
         "eval_matches": args.eval_matches, "eval_every_steps": args.eval_every,
+        "matches_per_worker": args.matches_per_worker,
         "train_time_limit": args.train_seconds, "eval_time_limit": args.eval_seconds,
         "evaluators": tuple(args.evaluators) if args.evaluators is not None else None,
         "decoder": args.decoder, "priors": tuple(args.priors) if args.priors else None,

@@ -54,6 +54,8 @@ class Stage3Config:
     train_time_limit: float = TRAINING_TIME_LIMIT
     eval_time_limit: float = EVALUATION_TIME_LIMIT
     eval_matches: int = 64  # per agent per evaluation round, cycling through the pool
+    # Training matches a worker plays at once in one vector env (baselines.league.batch).
+    matches_per_worker: int = 1
     eval_every_steps: int = 200_000  # env steps between evaluation rounds
     evaluators: tuple[str, ...] = ()  # empty: every built-in evaluator for the walker
     snapshot_every_evals: int = 2  # freeze the top agent into the pool every k rounds (0: never)
@@ -83,6 +85,9 @@ class Stage3Config:
     generation: int = 1
 
     def __post_init__(self) -> None:
+        if not isinstance(self.matches_per_worker, int) or self.matches_per_worker < 1:
+            raise ValueError(f"matches_per_worker must be a positive integer, got "
+                             f"{self.matches_per_worker!r}")
         if self.ablation not in ABLATIONS:
             raise ValueError(f"unknown ablation {self.ablation!r}; choose from {list(ABLATIONS)}")
         if self.population < 2:

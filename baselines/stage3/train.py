@@ -3,9 +3,11 @@
 Paper Algorithm 1 with the football choices of Sec. 3.4 and the appendix "Multi-Agent
 Population Fitness Measure", evaluated as in Sec. 4.2. One *round*:
 
-1. Matchmaking: one pair ``(i, j)`` per match worker, uniform with replacement; each agent is
-   cloned into its team and every player acts on its own observation.
-2. The workers play the matches; each side's replay sequences go to that agent's replay.
+1. Matchmaking: ``matches_per_worker`` pairs ``(i, j)`` per match worker, uniform with
+   replacement; each agent is cloned into its team and every player acts on its own
+   observation.
+2. The workers play the matches, each its batch at once in one vector env
+   (``baselines.league.batch``); each side's replay sequences go to that agent's replay.
 3. UpdateFitness: each result enters the decayed beta payoff table.
 4. Inner loop: every agent that played runs the MPO updates its replay ratio owes.
 5. Eligible -> Select (child = minimum Nash-averaging fitness, parent uniform) -> inherit
@@ -78,6 +80,26 @@ def make_env(config: dict[str, Any], evaluation: bool = False) -> Any:
     # The body the decoder was trained on, unless the config names one (then it must match).
     kwargs.setdefault("walker_version", str(decoder.metadata["walker_version"]))
     return NPMPLatentActionParallel(football_env.parallel_env(**kwargs), decoder)
+
+
+def make_training_envs(config: dict[str, Any], num_matches: int) -> tuple[Any, Any]:
+    """``num_matches`` training matches of a run in one ``FootballSelfPlayVectorEnv``
+    (autoreset disabled), with the run's NPMP decoder (or None) to decode latent actions."""
+    from gymnasium.vector import AutoresetMode
+
+    from football_env.vector import FootballSelfPlayVectorEnv
+
+    cfg = Stage3Config.from_dict(config)
+    kwargs = cfg.env_kwargs(False)
+    decoder = None
+    if cfg.decoder:
+        from wrappers import NPMPDecoder
+
+        decoder = NPMPDecoder.load(cfg.decoder)
+        kwargs.setdefault("walker_version", str(decoder.metadata["walker_version"]))
+    envs = FootballSelfPlayVectorEnv(num_matches, autoreset_mode=AutoresetMode.DISABLED,
+                                     **kwargs)
+    return envs, decoder
 
 
 def load_drill_priors(paths: Sequence[str], decoder: str | None = None) -> list[Any]:
@@ -182,7 +204,8 @@ class Stage3Run:
         return priors
 
     def _new_worker(self, k: int) -> Any:
-        return self.backend.create(MatchWorker, self.env_fn, self.config.seed + 7919 * (k + 1))
+        return self.backend.create(MatchWorker, self.env_fn, self.config.seed + 7919 * (k + 1),
+                                   functools.partial(make_training_envs, self.config.to_dict()))
 
     def _new_agent(self, k: int) -> Any:
         return self.backend.create(LeagueAgent, self.names[k], self.observation_space,
@@ -280,12 +303,21 @@ class Stage3Run:
     def play_round(self) -> None:
         c, cfg = self.counters, self.config
         t0 = time.monotonic()
-        pairs = [sample_pair(cfg.population, self.rng) for _ in self.workers]
+        per_worker = cfg.matches_per_worker
+        pairs = [sample_pair(cfg.population, self.rng)
+                 for _ in range(len(self.workers) * per_worker)]
         involved = sorted({k for pair in pairs for k in pair})
         specs = dict(zip(involved, self._map_agents([(k, "policy_spec", ()) for k in involved])))
         seeds = [cfg.seed * 1_000_003 + c["matches"] + m for m in range(len(pairs))]
-        reports = self._map_workers([("train_match", (specs[i], specs[j], s))
-                                     for (i, j), s in zip(pairs, seeds)])
+        calls = []
+        for w in range(len(self.workers)):
+            batch = pairs[w * per_worker:(w + 1) * per_worker]
+            agents = sorted({k for pair in batch for k in pair})
+            calls.append(("train_matches", (
+                [specs[k] for k in agents],
+                [(agents.index(i), agents.index(j)) for i, j in batch],
+                seeds[w * per_worker:(w + 1) * per_worker])))
+        reports = [rep for batch in self._map_workers(calls) for rep in batch]
         round_steps = 0
         channel_returns: list[list[float]] = []
         for (i, j), rep in zip(pairs, reports):
@@ -321,7 +353,7 @@ class Stage3Run:
         if evaluated:
             self.evaluate()
         if evaluated or c["rounds"] % max(1, cfg.checkpoint_every_matches
-                                          // len(self.workers)) == 0:
+                                          // len(pairs)) == 0:
             self.checkpoint(plots=evaluated)
 
     def evolve(self) -> None:

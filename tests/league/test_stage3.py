@@ -23,7 +23,7 @@ def _config(**kw):
 def finished_run(tmp_path_factory):
     torch.set_num_threads(1)
     workdir = tmp_path_factory.mktemp("s3")
-    run = Stage3Run(_config(), workdir, show_progress=False)
+    run = Stage3Run(_config(matches_per_worker=2), workdir, show_progress=False)
     summary = run.run()
     run.close()
     return workdir, summary
@@ -52,6 +52,7 @@ def test_a_tiny_run_leaves_every_table_and_plot(finished_run):
     assert sorted(p.name for p in (workdir / "agents").iterdir()) == sorted(state["agent_files"])
     metrics = _rows(workdir / "metrics.csv")
     assert "return/scoring" in metrics[0] and float(metrics[-1]["steps_per_s"]) > 0
+    assert [int(r["matches"]) for r in metrics][:2] == [2, 4]  # two matches per round
 
 
 def test_an_existing_run_is_never_overwritten_without_resume(finished_run):
@@ -147,7 +148,11 @@ def test_cli_flags_override_the_preset():
     from baselines.stage3.cli import build_parser, config_from_args
 
     args = build_parser().parse_args(["--workdir", "x", "--tiny", "--population", "5",
-                                      "--eval-seconds", "2", "--ablation", "sparse"])
+                                      "--eval-seconds", "2", "--ablation", "sparse",
+                                      "--matches-per-worker", "3"])
     cfg = config_from_args(args)
     assert (cfg.population, cfg.eval_time_limit, cfg.ablation) == (5, 2.0, "sparse")
+    assert cfg.matches_per_worker == 3
+    with pytest.raises(ValueError, match="matches_per_worker must be a positive integer"):
+        tiny(matches_per_worker=0)
     assert cfg.train_time_limit == tiny().train_time_limit
