@@ -189,6 +189,7 @@ class Stage3Run:
             "elo": [], "fitness": [], "evolution": [], "metrics": []}
         self.agent_files: list[str] = []
         self.on_round: Callable[[Stage3Run], None] | None = None  # test / monitoring hook
+        self._start = time.monotonic()  # run() restarts the clock
         if resume and league_path.exists():
             self._load(json.loads(league_path.read_text()))
         self.tb = _tensorboard(self.workdir / "tb", self.counters["env_steps"])
