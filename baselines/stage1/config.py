@@ -32,11 +32,15 @@ class TrackConfig:
     n_epochs: int = 10
     learning_rate: float = 1e-4
     gamma: float = 0.95
+    gae_lambda: float = 0.95
     net_arch: tuple[int, ...] = (1024, 1024)
     log_std_init: float = -1.5
     residual_scale: float = 0.3
     checkpoint_every: int = 50_000
     eval_episodes: int = 5
+    normalize_observations: bool = False
+    normalize_rewards: bool = False
+    select_every: int = 0  # 0: keep the last policy; N: keep the best evaluated every N steps
 
 
 @dataclass
@@ -104,4 +108,42 @@ def small() -> Stage1Config:
     )
 
 
-PRESETS = {"paper": paper, "small": small, "tiny": tiny}
+def recipe() -> Stage1Config:
+    """The 2.5-hour recipe on 2 CPUs (docs/stage1.md "The 2.5-hour recipe"): every clip in the
+    mocap folder, 2.5 s snippets, one fast PPO expert per snippet, a 256-unit NPMP.
+
+    Why these expert settings (measured on the 02_01 walk, V2019 body, one shared core; the
+    runs are tabulated in docs/stage1.md, tracked fraction from the snippet's start):
+
+    * ``max_seconds=2.5``: on the 2019 body (knee servo kp 80, half the V2020's) holding
+      the reference pose falls after about 1.3 s, wherever the snippet starts, so 4-8 s
+      snippets need experts that balance far longer than PPO learns to in minutes. Holding
+      the pose tracks 0.51 of 4-8 s snippets, 0.60 of 3 s, 0.69 of 2.5 s, 0.85 of 2 s: 2.5 s
+      keeps a margin for the expert to earn over the hold-pose baseline.
+    * ``normalize_observations``: VecNormalize (the observation mixes metres, radians and
+      velocities over 1063 dims). With it 256x256 PPO reached 0.60 at 60 k steps, against
+      0.43 at 16 k and 0.66 at 250 k without (V2020 numbers in the same doc).
+    * ``n_envs=4`` x ``n_steps=512``, ``batch_size=512``, ``n_epochs=10``, ``log_std_init=-1``,
+      ``residual_scale=0.5``: 0.78 at 50 k steps (0.60 with 1 env, 2048-step rollouts, 5
+      epochs, std e^-1.5, residual 0.3), and 4 envs step 25 % faster than one (the policy
+      runs batched). A 128x128 net at lr 1e-3 was no faster and learned worse (best 0.70);
+      gamma 0.98 learned slower; always starting half the episodes at step 0 did not help.
+    * ``select_every=5000``: the tracked fraction oscillates between PPO updates (0.78 at 50 k
+      steps, 0.48 at 61 k), so the expert kept is the best one evaluated (cost: one snippet
+      of env steps per 5 k).
+    """
+    return Stage1Config(
+        data=DataConfig(min_seconds=1.0, max_seconds=2.5, clips=()),
+        track=TrackConfig(timesteps=60_000, n_envs=4, n_steps=512, batch_size=512, n_epochs=10,
+                          learning_rate=3e-4, gamma=0.95, net_arch=(256, 256),
+                          log_std_init=-1.0, residual_scale=0.5, normalize_observations=True,
+                          select_every=5_000, checkpoint_every=10_240, eval_episodes=1),
+        rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1),
+        npmp=NPMPConfig(encoder_hidden=(256, 256), decoder_hidden=(256, 256, 256), window=16,
+                        batch_size=64, steps=5_000, learning_rate=3e-4, checkpoint_every=500,
+                        holdout_fraction=0.2),
+        eval=EvalConfig(episodes_per_snippet=1, random_episodes=20, max_steps=333),
+    )
+
+
+PRESETS = {"paper": paper, "recipe": recipe, "small": small, "tiny": tiny}

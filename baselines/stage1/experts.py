@@ -5,12 +5,19 @@ Files of one expert in ``experts/``:
 * ``<snippet>.safetensors`` + ``<snippet>.json``: the shareable expert, what rollouts and
   evaluation load (:func:`load_expert`, NumPy, no pickle). The safetensors file holds the
   deterministic policy MLP ``layers.<i>.weight`` / ``.bias`` (tanh hidden layers, linear
-  output, then clipped to [-1, 1] like SB3's ``predict``); its header key ``expert`` and the
-  JSON hold the metadata (``format``, ``observation_size``, ``action_size``, ``hidden``, the
-  env settings) and the JSON also the training record (timesteps, tracking quality).
+  output, then clipped to [-1, 1] like SB3's ``predict``) and, for an expert trained with
+  observation normalisation (``TrackConfig.normalize_observations``), ``obs_mean`` /
+  ``obs_std``: the policy sees ``clip((obs - obs_mean) / obs_std, -obs_clip, obs_clip)``
+  (SB3 ``VecNormalize``'s running statistics, frozen at export). Its header key ``expert``
+  and the JSON hold the metadata (``format``, ``observation_size``, ``action_size``,
+  ``hidden``, ``obs_clip`` (null without normalisation), the env settings) and the JSON also
+  the training record (timesteps, tracking quality). Files of format ``stage1-expert/1``
+  (no normalisation) still load.
 * ``<snippet>.zip``: the SB3 checkpoint, the *private resume format* of the run's own folder.
   ``PPO.load`` unpickles parts of it, so only resume from folders you wrote yourself; never
-  load a shared ``.zip``.
+  load a shared ``.zip``. With observation normalisation the zip also holds the running
+  statistics (attribute ``obs_norm_state``), so model and statistics are written in one
+  atomic file.
 
 Exact resumes: checkpoints are written at rollout boundaries (after an update, before the
 next rollout), and every rollout starts from a fresh env reset with the torch and NumPy RNGs
@@ -40,7 +47,11 @@ def make_env(snippet: Clip, cfg: Stage1Config, random_start: bool = True):
                       min_steps=min(10, max(1, snippet.num_steps - max(t.ref_steps) - 3)))
 
 
-EXPERT_FORMAT = "humanoid-football/stage1-expert/1"
+EXPERT_FORMAT = "humanoid-football/stage1-expert/2"
+#: Older format (no observation normalisation) that :meth:`ExpertPolicy.load` still reads.
+EXPERT_FORMATS = ("humanoid-football/stage1-expert/1", EXPERT_FORMAT)
+#: Clip of normalised observations (SB3 ``VecNormalize``'s default ``clip_obs``).
+OBS_CLIP = 10.0
 
 
 def _save(model, path: Path) -> None:
@@ -56,30 +67,53 @@ def rollout_seed(seed: int, rollout: int) -> int:
 def _expert_shapes(metadata) -> dict[str, tuple[int, ...]]:
     from wrappers.npmp import mlp_shapes
 
-    return mlp_shapes(int(metadata["observation_size"]), metadata["hidden"],
-                      int(metadata["action_size"]))
+    n = int(metadata["observation_size"])
+    shapes = mlp_shapes(n, metadata["hidden"], int(metadata["action_size"]))
+    if metadata.get("obs_clip") is not None:
+        shapes.update(obs_mean=(n,), obs_std=(n,))
+    return shapes
 
 
 class ExpertPolicy:
     """A tracking expert's deterministic policy in NumPy (``predict`` as SB3's)."""
 
-    def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], metadata: dict):
+    def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], metadata: dict,
+                 obs_mean: np.ndarray | None = None, obs_std: np.ndarray | None = None):
         self.layers = [(w.astype(np.float32).T.copy(), b.astype(np.float32)) for w, b in layers]
         self.metadata = dict(metadata)
+        self.obs_clip = metadata.get("obs_clip")
+        if (obs_mean is None) != (self.obs_clip is None) or (obs_mean is None) != (obs_std is None):
+            raise ValueError("obs_mean, obs_std and metadata obs_clip go together")
+        if obs_mean is not None:
+            if not (obs_std > 0).all():
+                raise ValueError("obs_std must be positive")
+            self.obs_mean = obs_mean.astype(np.float32)
+            self.obs_inv_std = (1.0 / obs_std).astype(np.float32)
 
     @classmethod
     def load(cls, path: str | Path) -> ExpertPolicy:
         """Reads and validates ``<snippet>.safetensors`` (no pickle)."""
         from wrappers.npmp import read_safetensors
 
-        metadata, tensors = read_safetensors(path, "expert", EXPERT_FORMAT, _expert_shapes,
-                                             "a Stage 1 expert file")
+        metadata = tensors = None
+        for i, file_format in enumerate(EXPERT_FORMATS):
+            try:
+                metadata, tensors = read_safetensors(path, "expert", file_format, _expert_shapes,
+                                                     "a Stage 1 expert file")
+                break
+            except ValueError as error:
+                if "format" not in str(error) or i == len(EXPERT_FORMATS) - 1:
+                    raise
         n = len(metadata["hidden"]) + 1
+        if metadata.get("obs_clip") is not None and not (tensors["obs_std"] > 0).all():
+            raise ValueError(f"{path}: tensor 'obs_std' must be positive")
         return cls([(tensors[f"layers.{i}.weight"], tensors[f"layers.{i}.bias"])
-                    for i in range(n)], metadata)
+                    for i in range(n)], metadata, tensors.get("obs_mean"), tensors.get("obs_std"))
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         h = np.asarray(obs, np.float32)
+        if self.obs_clip is not None:
+            h = np.clip((h - self.obs_mean) * self.obs_inv_std, -self.obs_clip, self.obs_clip)
         for i, (w, b) in enumerate(self.layers):
             h = h @ w + b
             if i < len(self.layers) - 1:
@@ -91,8 +125,12 @@ class ExpertPolicy:
         return self(obs), None
 
 
-def export_expert(model, path: str | Path, metadata: dict) -> None:
-    """Writes an SB3 PPO MlpPolicy's deterministic actor as ``path`` (.safetensors) + .json."""
+def export_expert(model, path: str | Path, metadata: dict, normaliser=None) -> None:
+    """Writes an SB3 PPO MlpPolicy's deterministic actor as ``path`` (.safetensors) + .json.
+
+    ``normaliser``: the ``VecNormalize`` the policy was trained behind (None: raw observations);
+    its observation statistics are frozen into the file.
+    """
     from safetensors.numpy import save_file
 
     path = Path(path)
@@ -103,10 +141,16 @@ def export_expert(model, path: str | Path, metadata: dict) -> None:
     for i, layer in enumerate(linears):
         tensors[f"layers.{i}.weight"] = layer.weight.detach().cpu().numpy().copy()
         tensors[f"layers.{i}.bias"] = layer.bias.detach().cpu().numpy().copy()
+    obs_clip = None
+    if normaliser is not None and normaliser.norm_obs:
+        rms = normaliser.obs_rms
+        tensors["obs_mean"] = np.asarray(rms.mean, np.float32).copy()
+        tensors["obs_std"] = np.sqrt(np.asarray(rms.var) + normaliser.epsilon).astype(np.float32)
+        obs_clip = float(normaliser.clip_obs)
     meta = {"format": EXPERT_FORMAT, "observation_size": int(linears[0].in_features),
             "action_size": int(linears[-1].out_features),
             "hidden": [int(m.out_features) for m in linears[:-1]], "activation": "tanh",
-            "output": "clip(-1, 1)", **metadata}
+            "output": "clip(-1, 1)", "obs_clip": obs_clip, **metadata}
     for name, value in tensors.items():
         if not np.isfinite(value).all():
             raise ValueError(f"expert for {path}: tensor {name!r} has non-finite values")
@@ -139,15 +183,64 @@ def tracked_fraction(policy, env, episodes: int, seed: int = 0,
     return float(np.mean(fractions)), float(np.mean(rewards))
 
 
+def training_env(snippet: Clip, cfg: Stage1Config):
+    """SB3 VecEnv of ``cfg.track.n_envs`` expert envs, behind ``VecNormalize`` when the config
+    normalises observations (``normalize_observations``) or rewards (``normalize_rewards``)."""
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    t = cfg.track
+    venv = DummyVecEnv([lambda: Monitor(make_env(snippet, cfg)) for _ in range(t.n_envs)])
+    if t.normalize_observations or t.normalize_rewards:
+        venv = VecNormalize(venv, norm_obs=t.normalize_observations,
+                            norm_reward=t.normalize_rewards, clip_obs=OBS_CLIP, gamma=t.gamma)
+    return venv
+
+
+def _normaliser_state(normaliser) -> dict | None:
+    """VecNormalize's running statistics as plain arrays (saved inside the SB3 zip)."""
+    if normaliser is None:
+        return None
+    state = {"returns": np.asarray(normaliser.returns).copy()}
+    for name in ("obs_rms", "ret_rms"):
+        rms = getattr(normaliser, name)
+        state[name] = {"mean": np.asarray(rms.mean).copy(), "var": np.asarray(rms.var).copy(),
+                       "count": float(rms.count)}
+    return state
+
+
+def _set_normaliser_state(venv, state: dict | None, path: Path) -> None:
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if isinstance(venv, VecNormalize) != (state is not None):
+        raise ValueError(f"{path}: checkpoint and config disagree on normalisation (resume with "
+                         "the configuration that wrote it)")
+    if state is None:
+        return
+    venv.returns = state["returns"].copy()
+    for name in ("obs_rms", "ret_rms"):
+        rms = getattr(venv, name)
+        rms.mean, rms.var = state[name]["mean"].copy(), state[name]["var"].copy()
+        rms.count = state[name]["count"]
+
+
 def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
                  position: int = 0, callback=None) -> dict:
     """Trains (or resumes) the PPO expert of one snippet; returns its JSON record.
+
+    With ``cfg.track.select_every`` > 0 the policy is evaluated (tracked fraction from the
+    snippet's start, deterministic) at the first rollout boundary after every
+    ``select_every`` steps and at the end, and the shareable expert is the best policy seen
+    (ties go to the later one): PPO's tracked fraction oscillates between updates (e.g.
+    0.78 at 50 k steps, 0.48 at 61 k on 02_01), and an evaluation costs one snippet's length
+    of env steps. The record's ``selected_timesteps`` says which policy was kept.
 
     ``callback(model)`` (tests) runs after every env step and may raise to interrupt.
     """
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecNormalize
 
     from baselines.common.files import remove_stale_temporaries
     from baselines.common.progress import progress
@@ -157,14 +250,52 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
     out_dir = Path(out_dir)
     remove_stale_temporaries(out_dir)
     path = out_dir / f"{snippet.name}.zip"
-    env = make_env(snippet, cfg)
+    expert_path = out_dir / f"{snippet.name}.safetensors"
+    venv = training_env(snippet, cfg)
     if path.exists():
-        model = PPO.load(path, env=env, device="cpu")  # private resume file of this folder
+        # Private resume file of this folder. force_reset=False: no extra env reset before the
+        # first rollout, which would add a sample to the normaliser's running statistics.
+        model = PPO.load(path, env=venv, device="cpu", force_reset=False)
+        _set_normaliser_state(venv, getattr(model, "obs_norm_state", None), path)
     else:
-        model = PPO("MlpPolicy", env, n_steps=t.n_steps, batch_size=t.batch_size,
+        model = PPO("MlpPolicy", venv, n_steps=t.n_steps, batch_size=t.batch_size,
                     n_epochs=t.n_epochs, learning_rate=t.learning_rate, gamma=t.gamma,
+                    gae_lambda=t.gae_lambda,
                     policy_kwargs={"net_arch": list(t.net_arch), "log_std_init": t.log_std_init},
                     seed=cfg.seed, device="cpu", verbose=0)
+        model.best_record = None
+        model.last_selection = 0
+    normaliser = venv if isinstance(venv, VecNormalize) else None
+    eval_env = make_env(snippet, cfg, random_start=False)
+
+    def policy(obs):
+        if normaliser is not None:
+            obs = normaliser.normalize_obs(obs)
+        return model.predict(obs, deterministic=True)[0]
+
+    def record_now() -> dict:
+        fraction, reward = tracked_fraction(policy, eval_env, t.eval_episodes, cfg.seed)
+        return {"snippet": snippet.name, "timesteps": int(model.num_timesteps),
+                "selected_timesteps": int(model.num_timesteps),
+                "updates": int(model._n_updates), "tracked_fraction": fraction,
+                "mean_reward": reward, "steps": snippet.num_steps,
+                "residual_scale": t.residual_scale, "walker_version": cfg.walker_version,
+                "control_timestep": cfg.control_timestep,
+                "ref_steps": [int(k) for k in t.ref_steps]}
+
+    def select() -> None:
+        """Evaluates the current policy; exports it if it is the best so far."""
+        record = record_now()
+        best = model.best_record
+        if best is None or record["tracked_fraction"] >= best["tracked_fraction"]:
+            export_expert(model, expert_path, record, normaliser)
+            model.best_record = record
+        model.last_selection = int(model.num_timesteps)
+
+    def save() -> None:
+        model.obs_norm_state = _normaliser_state(normaliser)
+        _save(model, path)
+
     rollout_size = model.n_steps * model.n_envs
     remaining = t.timesteps - model.num_timesteps
     if remaining > 0:
@@ -172,7 +303,7 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
                        desc=f"expert {snippet.name}", position=position, leave=True, unit="step")
 
         class Rollouts(BaseCallback):
-            """Checkpoints at rollout boundaries; seeds each rollout from its index."""
+            """Selects and checkpoints at rollout boundaries; seeds each rollout from its index."""
 
             def __init__(self):
                 super().__init__()
@@ -180,8 +311,10 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
 
             def _on_rollout_start(self) -> None:
                 m = self.model
+                if t.select_every and m.num_timesteps - m.last_selection >= t.select_every:
+                    select()
                 if m.num_timesteps - self.last_save >= t.checkpoint_every:
-                    _save(m, path)
+                    save()
                     self.last_save = m.num_timesteps
                 seed = rollout_seed(cfg.seed, m.num_timesteps // rollout_size)
                 torch.manual_seed(seed)
@@ -189,6 +322,8 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
                 self.training_env.seed(seed)
                 m._last_obs = self.training_env.reset()
                 m._last_episode_starts = np.ones(self.training_env.num_envs, dtype=bool)
+                if normaliser is not None:
+                    m._last_original_obs = normaliser.get_original_obs()
 
             def _on_step(self) -> bool:
                 bar.update(self.training_env.num_envs)
@@ -198,21 +333,25 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
 
         model.learn(remaining, callback=Rollouts(), reset_num_timesteps=False)
         bar.close()
-        _save(model, path)
-    eval_env = make_env(snippet, cfg, random_start=False)
-
-    def policy(obs):
-        return model.predict(obs, deterministic=True)[0]
-
-    fraction, reward = tracked_fraction(policy, eval_env, t.eval_episodes, cfg.seed)
-    record = {"snippet": snippet.name, "timesteps": int(model.num_timesteps),
-              "updates": int(model._n_updates), "tracked_fraction": fraction,
-              "mean_reward": reward, "steps": snippet.num_steps,
-              "residual_scale": t.residual_scale, "walker_version": cfg.walker_version,
-              "control_timestep": cfg.control_timestep,
-              "ref_steps": [int(k) for k in t.ref_steps]}
-    export_expert(model, out_dir / f"{snippet.name}.safetensors", record)
+    if not t.select_every:
+        record = record_now()
+        export_expert(model, expert_path, record, normaliser)
+    else:
+        if model.last_selection != model.num_timesteps or not expert_path.exists():
+            select()
+        record = dict(model.best_record, timesteps=int(model.num_timesteps),
+                      updates=int(model._n_updates))
+        export_expert_record(expert_path, record)
+    save()
     return record
+
+
+def export_expert_record(path: Path, record: dict) -> None:
+    """Rewrites the JSON beside an exported expert with ``record`` (the final training record)."""
+    meta = json.loads(Path(path).with_suffix(".json").read_text())
+    meta.update(record)
+    with atomic_path(Path(path).with_suffix(".json")) as tmp:
+        tmp.write_text(json.dumps(meta, indent=2))
 
 
 def load_expert(out_dir: str | Path, name: str) -> ExpertPolicy:

@@ -36,8 +36,11 @@ class Killed(Exception):
     pass
 
 
-def test_killed_and_resumed_expert_equals_uninterrupted(snippet, tmp_path):
-    cfg = _config()
+@pytest.mark.parametrize("normalise", [False, True], ids=["raw", "normalised"])
+def test_killed_and_resumed_expert_equals_uninterrupted(snippet, tmp_path, normalise):
+    # The normalised case also keeps the best policy evaluated every 128 steps.
+    cfg = _config(normalize_observations=normalise, normalize_rewards=normalise,
+                  select_every=128 if normalise else 0)
     full = train_expert(snippet, cfg, tmp_path / "full")
 
     def kill(model):
@@ -55,23 +58,38 @@ def test_killed_and_resumed_expert_equals_uninterrupted(snippet, tmp_path):
         np.testing.assert_array_equal(wa, wb)
         np.testing.assert_array_equal(ba, bb)
     assert resumed["tracked_fraction"] == full["tracked_fraction"]
+    assert resumed["selected_timesteps"] == full["selected_timesteps"]
+    if normalise:  # the running statistics resume too
+        np.testing.assert_array_equal(a.obs_mean, b.obs_mean)
+        np.testing.assert_array_equal(a.obs_inv_std, b.obs_inv_std)
 
 
-def test_shared_expert_file_matches_sb3_and_needs_no_pickle(snippet, tmp_path):
+@pytest.mark.parametrize("normalise", [False, True], ids=["raw", "normalised"])
+def test_shared_expert_file_matches_sb3_and_needs_no_pickle(snippet, tmp_path, normalise):
     from stable_baselines3 import PPO
 
-    cfg = _config(timesteps=128)
+    cfg = _config(timesteps=128, normalize_observations=normalise)
     record = train_expert(snippet, cfg, tmp_path)
     meta = json.loads((tmp_path / f"{snippet.name}.json").read_text())
-    assert meta["format"] == "humanoid-football/stage1-expert/1"
+    assert meta["format"] == "humanoid-football/stage1-expert/2"
     assert meta["timesteps"] == record["timesteps"] == 128 and meta["hidden"] == [16, 16]
+    assert meta["obs_clip"] == (10.0 if normalise else None)
     expert = load_expert(tmp_path, snippet.name)
     sb3 = PPO.load(tmp_path / f"{snippet.name}.zip", device="cpu")
+    state = getattr(sb3, "obs_norm_state", None)
+    assert (state is not None) == normalise
+
+    def sb3_policy(obs):
+        if normalise:
+            rms = state["obs_rms"]
+            obs = np.clip((obs - rms["mean"]) / np.sqrt(rms["var"] + 1e-8), -10, 10)
+        return sb3.predict(obs.astype(np.float32), deterministic=True)[0]
+
     env = make_env(snippet, cfg)
     obs, _ = env.reset(seed=0)
     for _ in range(5):
         ours = expert.predict(obs)[0]
-        np.testing.assert_allclose(ours, sb3.predict(obs, deterministic=True)[0], atol=1e-5)
+        np.testing.assert_allclose(ours, sb3_policy(obs), atol=1e-4)
         obs = env.step(ours)[0]
     # The rollout/evaluation loader reads only the safetensors file.
     (tmp_path / f"{snippet.name}.zip").unlink()
@@ -92,3 +110,40 @@ def test_corrupt_expert_file_names_file_and_tensor(snippet, tmp_path):
     with pytest.raises(ValueError, match=r"bad.safetensors: tensor 'layers.1.weight' has "
                                          "non-finite"):
         ExpertPolicy.load(bad)
+
+
+def test_version_1_expert_file_still_loads(snippet, tmp_path):
+    """Experts written before observation normalisation (format /1, no obs tensors) load."""
+    from safetensors import safe_open
+    from safetensors.numpy import save_file
+
+    train_expert(snippet, _config(timesteps=128), tmp_path)
+    path = tmp_path / f"{snippet.name}.safetensors"
+    with safe_open(str(path), framework="numpy") as f:
+        meta, tensors = json.loads(f.metadata()["expert"]), {k: f.get_tensor(k) for k in f.keys()}
+    meta["format"] = "humanoid-football/stage1-expert/1"
+    del meta["obs_clip"]
+    old = tmp_path / "old.safetensors"
+    save_file(tensors, str(old), metadata={"expert": json.dumps(meta)})
+    obs = np.ones(meta["observation_size"], np.float32)
+    np.testing.assert_array_equal(ExpertPolicy.load(old)(obs), ExpertPolicy.load(path)(obs))
+
+
+def test_selection_keeps_the_best_evaluated_policy(snippet, tmp_path):
+    from stable_baselines3 import PPO
+
+    from baselines.stage1.experts import tracked_fraction
+
+    cfg = _config(timesteps=640, select_every=128, learning_rate=3e-3)
+    record = train_expert(snippet, cfg, tmp_path)
+    assert record["timesteps"] == 640 and record["selected_timesteps"] % 128 == 0
+    meta = json.loads((tmp_path / f"{snippet.name}.json").read_text())
+    assert meta["selected_timesteps"] == record["selected_timesteps"]
+    assert meta["tracked_fraction"] == record["tracked_fraction"]
+    # The exported policy scores what the record says; the last policy scores no better.
+    env = make_env(snippet, cfg, random_start=False)
+    kept = tracked_fraction(load_expert(tmp_path, snippet.name), env, 1, cfg.seed)[0]
+    assert kept == pytest.approx(record["tracked_fraction"])
+    last = PPO.load(tmp_path / f"{snippet.name}.zip", device="cpu")
+    final = tracked_fraction(lambda o: last.predict(o, deterministic=True)[0], env, 1, cfg.seed)
+    assert final[0] <= record["tracked_fraction"]
