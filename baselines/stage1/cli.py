@@ -4,7 +4,8 @@ Files in ``DIR``: ``clips.npz`` (convert), ``experts/<snippet>.safetensors|.json
 (track; the shareable experts) beside ``experts/<snippet>.zip`` (SB3 resume checkpoints:
 private to this folder, they unpickle on load, so never resume from a folder you did not
 write), ``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors`` and
-``.json`` (distill), ``evaluation.json`` (evaluate). Every command resumes or overwrites its
+``.json`` (distill), ``evaluation.json`` and ``evaluation.png`` (evaluate; the picture
+needs matplotlib, the ``analysis`` extra). Every command resumes or overwrites its
 own outputs only. Mocap: ``--mocap DIR``, else ``$HUMANOID_FOOTBALL_MOCAP``, else the user
 data folder that ``python -m baselines.mocap download`` fills.
 """
@@ -114,20 +115,35 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
     held = set(json.loads((workdir / "npmp" / "holdout.json").read_text()))
     model, _ = load_npmp(workdir / "npmp" / "npmp.pt")
     rows = compare_tracking(snippets, cfg, workdir / "experts", model)
-    print(f"{'snippet':12s} {'split':8s} {'expert':>7s} {'npmp':>7s}  (fraction tracked; "
-          "reward/step)")
+    print(f"{'snippet':12s} {'split':8s} {'expert':>7s} {'npmp':>7s} {'hold':>7s}  (fraction "
+          "tracked; reward/step)")
     for r in rows:
         split = "held-out" if r["snippet"] in held else "train"
         r["split"] = split
         print(f"{r['snippet']:12s} {split:8s} {r['expert_fraction']:7.2f} {r['npmp_fraction']:7.2f}"
-              f"  ({r['expert_reward']:.3f}; {r['npmp_reward']:.3f})")
+              f" {r['hold_fraction']:7.2f}  ({r['expert_reward']:.3f}; {r['npmp_reward']:.3f};"
+              f" {r['hold_reward']:.3f})")
+    for split in ("train", "held-out"):
+        part = [r for r in rows if r["split"] == split]
+        if part:
+            means = [sum(r[k] for r in part) / len(part)
+                     for k in ("expert_fraction", "npmp_fraction", "hold_fraction")]
+            print(f"{'mean':12s} {split:8s} " + " ".join(f"{m:7.2f}" for m in means))
     random = compare_random(snippets, cfg, workdir / "npmp" / "decoder.safetensors")
     for name, v in random.items():
         print(f"{name:15s} upright {v['upright_seconds']:5.2f} s, moved {v['distance_m']:.2f} m")
     ratio = random["random_latents"]["upright_seconds"] / max(
         random["random_joints"]["upright_seconds"], 1e-9)
     print(f"upright time ratio (random latents / random joints): {ratio:.2f}")
-    write_json(workdir / "evaluation.json", {"tracking": rows, "random": random})
+    evaluation = {"tracking": rows, "random": random}
+    write_json(workdir / "evaluation.json", evaluation)
+    try:
+        from baselines.stage1.plots import plot_evaluation
+
+        plot_evaluation(evaluation, workdir / "evaluation.png")
+        print(f"picture -> {workdir / 'evaluation.png'}")
+    except ModuleNotFoundError as error:  # matplotlib is the optional "analysis" extra
+        print(f"evaluation.png not written: {error}")
 
 
 COMMANDS = {"convert": cmd_convert, "track": cmd_track, "rollout": cmd_rollout,

@@ -2,8 +2,10 @@
 
 1. Decoder-in-the-loop tracking: the NPMP encoder's mean latent (from the
    reference future) drives the decoder in the tracking env, from the start of
-   each snippet, compared with the snippet's expert (fraction tracked before the
-   termination error exceeds its threshold, mean CoMic reward per step).
+   each snippet, compared with the snippet's expert and with holding the reference
+   pose (the controls of the next reference pose, i.e. the expert's zero residual):
+   fraction tracked before the termination error exceeds its threshold, mean CoMic
+   reward per step.
 2. Random latents vs random joints: from a standing reference pose, AR(1)
    latents z_t = alpha z_{t-1} + sqrt(1 - alpha^2) eps through the exported
    decoder, against uniform random controls; time upright (root above
@@ -64,7 +66,7 @@ def _fraction(policy, env, episodes: int, seed: int) -> tuple[float, float]:
 
 def compare_tracking(snippets: list[Clip], cfg: Stage1Config, experts_dir: str | Path,
                      model) -> list[dict]:
-    """Expert vs NPMP tracking from step 0 of every snippet."""
+    """Expert vs NPMP vs hold-pose tracking from step 0 of every snippet."""
     rows = []
     for snippet in snippets:
         env = make_env(snippet, cfg, random_start=False)
@@ -76,8 +78,10 @@ def compare_tracking(snippets: list[Clip], cfg: Stage1Config, experts_dir: str |
         n = cfg.eval.episodes_per_snippet
         ef, er = _fraction(expert_policy, base, n, cfg.seed)
         nf, nr = _fraction(npmp_tracking_policy(model, base.proprio_keys), base, n, cfg.seed)
+        hf, hr = _fraction(lambda obs, base=base: base.reference_ctrl(), base, n, cfg.seed)
         rows.append({"snippet": snippet.name, "expert_fraction": ef, "expert_reward": er,
-                     "npmp_fraction": nf, "npmp_reward": nr})
+                     "npmp_fraction": nf, "npmp_reward": nr, "hold_fraction": hf,
+                     "hold_reward": hr})
     return rows
 
 

@@ -40,3 +40,16 @@ def test_random_joint_baseline_is_independent_of_the_decoder(kin, tmp_path):
     large = compare_random(snippets, cfg, _decoder(tmp_path, env, 60, "large"))
     assert small["random_joints"] == large["random_joints"]
     assert small["random_latents"] != large["random_latents"]
+
+
+def test_evaluation_picture_needs_only_the_json(tmp_path):
+    pytest.importorskip("matplotlib")
+    from baselines.stage1.plots import plot_evaluation
+
+    rows = [{"snippet": f"s{i}", "split": split, "expert_fraction": 0.9, "npmp_fraction": 0.7,
+             "hold_fraction": 0.5} for i, split in enumerate(("train", "train", "held-out"))]
+    random = {"random_latents": {"upright_seconds": 3.0, "distance_m": 1.5},
+              "random_joints": {"upright_seconds": 0.5, "distance_m": 0.4}}
+    plot_evaluation({"tracking": rows, "random": random}, tmp_path / "e.png")
+    assert (tmp_path / "e.png").read_bytes().startswith(b"\x89PNG")
+    assert not list(tmp_path.glob("*.tmp*"))  # written atomically

@@ -19,7 +19,7 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     for name in ("clips.npz", "experts/02_01.zip", "experts/02_01.safetensors",
                  "experts/02_03.json", "rollouts.h5",
                  "npmp/npmp.pt", "npmp/decoder.safetensors", "npmp/decoder.json",
-                 "evaluation.json"):
+                 "evaluation.json", "evaluation.png"):
         assert (work / name).exists(), name
 
     attrs, rollouts = read_rollouts(work / "rollouts.h5")
@@ -37,6 +37,10 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     assert {r["split"] for r in evaluation["tracking"]} == {"train", "held-out"}
     for row in evaluation["tracking"]:
         assert 0.0 <= row["npmp_fraction"] <= 1.0 and 0.0 <= row["expert_fraction"] <= 1.0
+        assert 0.0 < row["hold_fraction"] <= 1.0  # the hold-pose baseline of the same run
+    assert "hold" in out and "mean" in out
+    png = (work / "evaluation.png").read_bytes()
+    assert png.startswith(b"\x89PNG\r\n\x1a\n") and len(png) > 10_000
     assert set(evaluation["random"]) == {"random_latents", "random_joints"}
 
     # Resuming: the budget is spent, so experts and NPMP are not retrained.
