@@ -32,8 +32,8 @@ def plot_evaluation(evaluation: Mapping, path: str | Path) -> None:
     rows = sorted(evaluation["tracking"], key=lambda r: (r.get("split") != "train", r["snippet"]))
     random = evaluation["random"]
     n = len(rows)
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(4.0 + 0.45 * n, 4.2),
-                                 gridspec_kw={"width_ratios": [max(n, 2), 2]})
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(5.0 + 0.45 * n, 4.4),
+                                 gridspec_kw={"width_ratios": [max(n, 3), 3]})
     x = np.arange(n)
     width = 0.8 / len(TRACKING_BARS)
     for k, (key, label, colour) in enumerate(TRACKING_BARS):
@@ -43,10 +43,11 @@ def plot_evaluation(evaluation: Mapping, path: str | Path) -> None:
                label=f"{label} (mean {mean:.2f})")
     ax.set_xticks(x, [r["snippet"] + ("*" if r.get("split") == "held-out" else "")
                       for r in rows], rotation=60, ha="right", fontsize=7)
-    ax.set_ylim(0, 1.05)
+    ax.set_ylim(0, 1.3)
+    ax.set_yticks(np.linspace(0, 1, 6))
     ax.set_ylabel("fraction of snippet tracked from its start")
     ax.set_title("Tracking (* held out of distillation)", fontsize=9)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
     names = [("random_latents", "random latents", "tab:orange"),
              ("random_joints", "random joints", "tab:gray")]
     upright = [random[k]["upright_seconds"] for k, _, _ in names]
@@ -55,10 +56,10 @@ def plot_evaluation(evaluation: Mapping, path: str | Path) -> None:
     for bar, d in zip(bars, distance):
         bx.text(bar.get_x() + bar.get_width() / 2, bar.get_height(), f"{d:.2f} m",
                 ha="center", va="bottom", fontsize=7)
-    bx.set_xticks([0, 1], [label for _, label, _ in names], fontsize=8)
+    bx.set_xticks([0, 1], [label.replace(" ", "\n") for _, label, _ in names], fontsize=8)
     bx.set_ylabel("time upright (s); label: distance covered")
     ratio = upright[0] / max(upright[1], 1e-9)
-    bx.set_title(f"Random actions (upright ratio {ratio:.1f}x)", fontsize=9)
+    bx.set_title(f"Random actions\n(upright ratio {ratio:.1f}x)", fontsize=9)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=100, format="png")
