@@ -41,6 +41,7 @@ class TrackConfig:
     normalize_observations: bool = False
     normalize_rewards: bool = False
     select_every: int = 0  # 0: keep the last policy; N: keep the best evaluated every N steps
+    stop_at_fraction: float | None = None  # with select_every: stop once the best tracks this
 
 
 @dataclass
@@ -137,7 +138,8 @@ def recipe() -> Stage1Config:
         track=TrackConfig(timesteps=60_000, n_envs=4, n_steps=512, batch_size=512, n_epochs=10,
                           learning_rate=3e-4, gamma=0.95, net_arch=(256, 256),
                           log_std_init=-1.0, residual_scale=0.5, normalize_observations=True,
-                          select_every=5_000, checkpoint_every=10_240, eval_episodes=1),
+                          select_every=5_000, stop_at_fraction=0.95, checkpoint_every=10_240,
+                          eval_episodes=1),
         rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1),
         npmp=NPMPConfig(encoder_hidden=(256, 256), decoder_hidden=(256, 256, 256), window=16,
                         batch_size=64, steps=5_000, learning_rate=3e-4, checkpoint_every=500,

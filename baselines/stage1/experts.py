@@ -233,7 +233,10 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
     ``select_every`` steps and at the end, and the shareable expert is the best policy seen
     (ties go to the later one): PPO's tracked fraction oscillates between updates (e.g.
     0.78 at 50 k steps, 0.48 at 61 k on 02_01), and an evaluation costs one snippet's length
-    of env steps. The record's ``selected_timesteps`` says which policy was kept.
+    of env steps. The record's ``selected_timesteps`` says which policy was kept. The first
+    selection is of the initial policy (zero residual: holding the reference pose), and with
+    ``cfg.track.stop_at_fraction`` training stops at the first selection that reaches it
+    (lying and standing snippets that holding the pose already tracks cost one evaluation).
 
     ``callback(model)`` (tests) runs after every env step and may raise to interrupt.
     """
@@ -264,7 +267,7 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
                     policy_kwargs={"net_arch": list(t.net_arch), "log_std_init": t.log_std_init},
                     seed=cfg.seed, device="cpu", verbose=0)
         model.best_record = None
-        model.last_selection = 0
+        model.last_selection = -t.select_every  # the first selection is of the initial policy
     normaliser = venv if isinstance(venv, VecNormalize) else None
     eval_env = make_env(snippet, cfg, random_start=False)
 
@@ -296,9 +299,14 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
         model.obs_norm_state = _normaliser_state(normaliser)
         _save(model, path)
 
+    def reached() -> bool:
+        best = model.best_record
+        return (t.select_every > 0 and t.stop_at_fraction is not None and best is not None
+                and best["tracked_fraction"] >= t.stop_at_fraction)
+
     rollout_size = model.n_steps * model.n_envs
     remaining = t.timesteps - model.num_timesteps
-    if remaining > 0:
+    if remaining > 0 and not reached():
         bar = progress(total=t.timesteps, initial=model.num_timesteps,
                        desc=f"expert {snippet.name}", position=position, leave=True, unit="step")
 
@@ -313,6 +321,9 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
                 m = self.model
                 if t.select_every and m.num_timesteps - m.last_selection >= t.select_every:
                     select()
+                    if reached():
+                        save()
+                        raise _TargetReached
                 if m.num_timesteps - self.last_save >= t.checkpoint_every:
                     save()
                     self.last_save = m.num_timesteps
@@ -331,7 +342,10 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
                     callback(self.model)
                 return True
 
-        model.learn(remaining, callback=Rollouts(), reset_num_timesteps=False)
+        try:
+            model.learn(remaining, callback=Rollouts(), reset_num_timesteps=False)
+        except _TargetReached:  # raised at a rollout boundary, before any step of it
+            pass
         bar.close()
     if not t.select_every:
         record = record_now()
@@ -344,6 +358,10 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
         export_expert_record(expert_path, record)
     save()
     return record
+
+
+class _TargetReached(Exception):
+    """The kept policy tracks ``TrackConfig.stop_at_fraction`` of its snippet: stop training."""
 
 
 def export_expert_record(path: Path, record: dict) -> None:

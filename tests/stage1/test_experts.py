@@ -147,3 +147,17 @@ def test_selection_keeps_the_best_evaluated_policy(snippet, tmp_path):
     last = PPO.load(tmp_path / f"{snippet.name}.zip", device="cpu")
     final = tracked_fraction(lambda o: last.predict(o, deterministic=True)[0], env, 1, cfg.seed)
     assert final[0] <= record["tracked_fraction"]
+
+
+def test_training_stops_once_the_kept_policy_reaches_the_target(snippet, tmp_path):
+    # Any policy reaches 0.0: the initial one (zero residual) is kept and nothing is trained,
+    # also when the command is run again.
+    cfg = _config(timesteps=512, select_every=128, stop_at_fraction=0.0)
+    first = train_expert(snippet, cfg, tmp_path)
+    assert first["timesteps"] == first["selected_timesteps"] == 0
+    again = train_expert(snippet, cfg, tmp_path)
+    assert again["timesteps"] == 0 and again["tracked_fraction"] == first["tracked_fraction"]
+    # An unreachable target trains the whole budget.
+    full = train_expert(snippet, replace(cfg, track=replace(cfg.track, stop_at_fraction=1.1)),
+                        tmp_path / "full")
+    assert full["timesteps"] == 512
