@@ -111,31 +111,30 @@ def small() -> Stage1Config:
 
 def recipe() -> Stage1Config:
     """The 2.5-hour recipe on 2 CPUs (docs/stage1.md "The 2.5-hour recipe"): every clip in the
-    mocap folder, 2.5 s snippets, one fast PPO expert per snippet, a 256-unit NPMP.
+    mocap folder, snippets of at most 2.5 s, one fast PPO expert per snippet, a 256-unit NPMP.
 
     Why these expert settings (measured on the 02_01 walk, V2019 body, one shared core; the
-    runs are tabulated in docs/stage1.md, tracked fraction from the snippet's start):
+    runs are tabulated in docs/stage1.md; tracked fraction from the snippet's start):
 
     * ``max_seconds=2.5``: on the 2019 body (knee servo kp 80, half the V2020's) holding
-      the reference pose falls after about 1.3 s, wherever the snippet starts, so 4-8 s
-      snippets need experts that balance far longer than PPO learns to in minutes. Holding
-      the pose tracks 0.51 of 4-8 s snippets, 0.60 of 3 s, 0.69 of 2.5 s, 0.85 of 2 s: 2.5 s
-      keeps a margin for the expert to earn over the hold-pose baseline.
-    * ``normalize_observations``: VecNormalize (the observation mixes metres, radians and
-      velocities over 1063 dims). With it 256x256 PPO reached 0.60 at 60 k steps, against
-      0.43 at 16 k and 0.66 at 250 k without (V2020 numbers in the same doc).
-    * ``n_envs=4`` x ``n_steps=512``, ``batch_size=512``, ``n_epochs=10``, ``log_std_init=-1``,
-      ``residual_scale=0.5``: 0.78 at 50 k steps (0.60 with 1 env, 2048-step rollouts, 5
-      epochs, std e^-1.5, residual 0.3), and 4 envs step 25 % faster than one (the policy
-      runs batched). A 128x128 net at lr 1e-3 was no faster and learned worse (best 0.70);
-      gamma 0.98 learned slower; always starting half the episodes at step 0 did not help.
-    * ``select_every=5000``: the tracked fraction oscillates between PPO updates (0.78 at 50 k
-      steps, 0.48 at 61 k), so the expert kept is the best one evaluated (cost: one snippet
-      of env steps per 5 k).
+      the reference pose falls after about 1.3 s wherever the snippet starts, so it tracks
+      0.51 of 4-8 s snippets, 0.60 of 3 s, 0.69 of 2.5 s, 0.85 of 2 s. 2.5 s leaves the
+      expert a margin to earn over the hold-pose baseline (a documented deviation from the
+      paper's 4-8 s).
+    * ``normalize_observations`` (VecNormalize; the 1063-d observation mixes metres, radians
+      and velocities), ``n_envs=4`` x ``n_steps=512``, ``batch_size=512``, ``n_epochs=10``,
+      ``log_std_init=-1``, ``residual_scale=0.5``: best 0.78 within 61 k steps, against 0.62
+      within 120 k with one env, 2048-step rollouts, 5 epochs, std e^-1.5, residual 0.3;
+      4 envs step 25 % faster than one. Residual 1.0, gamma 0.98, a 128x128 net at lr 1e-3
+      and starting half the episodes at step 0 all did worse; SAC ran at 29 steps/s.
+    * ``select_every=5000``: the tracked fraction oscillates between PPO updates (0.78 at
+      50 k steps, 0.48 at 61 k), so the expert kept is the best one evaluated, starting
+      with the initial zero-residual policy; ``stop_at_fraction=0.95`` ends training there
+      (7 of the 23 development snippets stop at once or within 6 k steps).
     """
     return Stage1Config(
         data=DataConfig(min_seconds=1.0, max_seconds=2.5, clips=()),
-        track=TrackConfig(timesteps=60_000, n_envs=4, n_steps=512, batch_size=512, n_epochs=10,
+        track=TrackConfig(timesteps=61_440, n_envs=4, n_steps=512, batch_size=512, n_epochs=10,
                           learning_rate=3e-4, gamma=0.95, net_arch=(256, 256),
                           log_std_init=-1.0, residual_scale=0.5, normalize_observations=True,
                           select_every=5_000, stop_at_fraction=0.95, checkpoint_every=10_240,

@@ -161,3 +161,13 @@ def test_training_stops_once_the_kept_policy_reaches_the_target(snippet, tmp_pat
     full = train_expert(snippet, replace(cfg, track=replace(cfg.track, stop_at_fraction=1.1)),
                         tmp_path / "full")
     assert full["timesteps"] == 512
+
+
+def test_recipe_preset_from_the_command_line():
+    from baselines.stage1.cli import _config, build_parser
+
+    cfg = _config(build_parser().parse_args(["track", "--preset", "recipe"]))
+    t = cfg.track
+    assert cfg.data.max_seconds == 2.5 and cfg.data.clips == () and cfg.walker_version == "2019"
+    assert t.timesteps % (t.n_envs * t.n_steps) == 0  # the budget is whole rollouts
+    assert t.normalize_observations and t.select_every and t.stop_at_fraction == 0.95
