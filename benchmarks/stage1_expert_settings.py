@@ -106,7 +106,7 @@ def main() -> None:
 
     def evaluate():
         fraction, reward = tracked_fraction(policy, eval_env, 1, 0)
-        lengths = [e["l"] for e in model.ep_info_buffer]
+        lengths = [e["l"] for e in (model.ep_info_buffer or [])]
         emit({"tag": a.tag, "steps": int(model.num_timesteps),
               "wall": round(time.time() - start, 1), "fraction": round(fraction, 3),
               "reward": round(reward, 3), "load": round(os.getloadavg()[0], 2),
