@@ -188,11 +188,13 @@ def boxhead(**overrides: Any) -> Stage3Config:
       discounts (0.8-0.95) learnt to chase the ball but pushed it anywhere (Elo flat around
       the random anchor); a long-horizon ball-to-goal channel (gamma 0.99) with the
       ball-chasing weight at 0.3 and scoring at 3 was the better of two 25-minute single-
-      agent probes (3-0 in goals against random over 12 matches of 90 s).
+      agent probes (3-0 in goals against random over 12 matches of 90 s);
+    * four training matches per worker at once (``matches_per_worker``): 1.29x the env
+      steps/s of one match per round (``benchmarks/trainer_speed.py``, README "Speed").
     """
     kw: dict[str, Any] = dict(
         train_time_limit=15.0, eval_time_limit=30.0, eval_matches=8, eval_every_steps=60_000,
-        eligible_steps=40_000, lr_range=(5e-4, 2e-3),
+        eligible_steps=40_000, lr_range=(5e-4, 2e-3), matches_per_worker=4,
         channel_settings={"scoring": {"alpha": 3.0},
                           "closest_velocity_to_ball": {"alpha": 0.3, "gamma": 0.9},
                           "velocity_ball_to_goal": {"alpha": 1.0, "gamma": 0.99}},
