@@ -11,6 +11,9 @@ same settings in both columns; only how the envs are stepped differs:
   ``wrappers.SB3VecEnv`` over the threaded vector env.
 * Stage 3 league, BoxHead 1v1 boxhead preset: *before* = one training match per round,
   *after* = ``--matches-per-worker`` matches at once (``baselines.league.batch``).
+* Stage 1 tracking (``--clips CLIPS.npz`` of ``python -m baselines.stage1 convert``): the
+  ``recipe`` preset's PPO expert (4 envs, VecNormalize) on ``--snippet``: *before* =
+  ``DummyVecEnv``, *after* = ``experts.training_env`` (threaded).
 
     python benchmarks/trainer_speed.py                       # all three, ~10 min on 2 cores
     python benchmarks/trainer_speed.py --only mpo --num-envs 2 4
@@ -85,10 +88,41 @@ def league_speed(matches_per_worker: int, env_steps: int) -> float:
     return steps / elapsed
 
 
+def stage1_speed(clips: str, snippet_name: str, steps: int, threaded: bool) -> float:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from baselines.mocap.clip import load_clips
+    from baselines.stage1.config import recipe
+    from baselines.stage1.experts import OBS_CLIP, make_env, training_env
+
+    cfg = recipe()
+    t = cfg.track
+    snippet = next(s for s in load_clips(clips) if s.name == snippet_name)
+    if threaded:
+        venv = training_env(snippet, cfg)
+    else:
+        venv = VecNormalize(DummyVecEnv([lambda: Monitor(make_env(snippet, cfg))] * t.n_envs),
+                            norm_obs=True, norm_reward=False, clip_obs=OBS_CLIP, gamma=t.gamma)
+    model = PPO("MlpPolicy", venv, n_steps=t.n_steps, batch_size=t.batch_size,
+                n_epochs=t.n_epochs, learning_rate=t.learning_rate, gamma=t.gamma, seed=0,
+                policy_kwargs={"net_arch": list(t.net_arch), "log_std_init": t.log_std_init},
+                device="cpu")
+    start = time.perf_counter()
+    model.learn(steps)
+    elapsed = time.perf_counter() - start
+    venv.close()
+    return model.num_timesteps / elapsed
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     p = argparse.ArgumentParser(prog="benchmarks/trainer_speed.py", description=__doc__)
-    p.add_argument("--only", choices=("mpo", "sb3", "league"), nargs="*",
-                   default=["mpo", "sb3", "league"])
+    p.add_argument("--only", choices=("mpo", "sb3", "league", "stage1"), nargs="*",
+                   default=["mpo", "sb3", "league", "stage1"])
+    p.add_argument("--clips", default=None, help="clips.npz for the Stage 1 row (else skipped)")
+    p.add_argument("--snippet", default="02_01-0", help="Stage 1 snippet name")
+    p.add_argument("--stage1-steps", type=int, default=8_192)
     p.add_argument("--drill", default="HumanoidFollow-v0")
     p.add_argument("--num-envs", type=int, nargs="*", default=[2, 4])
     p.add_argument("--mpo-steps", type=int, default=600)
@@ -123,6 +157,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         report("league", f"boxhead 1v1, {args.matches_per_worker} matches/worker",
                league_speed(1, args.league_steps),
                league_speed(args.matches_per_worker, args.league_steps), "1 match per round")
+    if "stage1" in args.only and args.clips:
+        report("stage1", f"{args.snippet} recipe PPO x4",
+               stage1_speed(args.clips, args.snippet, args.stage1_steps, False),
+               stage1_speed(args.clips, args.snippet, args.stage1_steps, True), "DummyVecEnv")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)

@@ -184,13 +184,20 @@ def tracked_fraction(policy, env, episodes: int, seed: int = 0,
 
 
 def training_env(snippet: Clip, cfg: Stage1Config):
-    """SB3 VecEnv of ``cfg.track.n_envs`` expert envs, behind ``VecNormalize`` when the config
+    """SB3 VecEnv of ``cfg.track.n_envs`` expert envs stepped by native threads
+    (``football_env.vector.ThreadedSyncVectorEnv`` behind ``wrappers.SB3VecEnv``, the
+    transitions of SB3's ``DummyVecEnv``), behind ``VecNormalize`` when the config
     normalises observations (``normalize_observations``) or rewards (``normalize_rewards``)."""
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from gymnasium.vector import AutoresetMode
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from football_env.vector import ChunkRunner, ThreadedSyncVectorEnv
+    from wrappers import SB3VecEnv
 
     t = cfg.track
-    venv = DummyVecEnv([lambda: Monitor(make_env(snippet, cfg)) for _ in range(t.n_envs)])
+    envs = ThreadedSyncVectorEnv([make_env(snippet, cfg) for _ in range(t.n_envs)],
+                                 ChunkRunner(t.n_envs), AutoresetMode.SAME_STEP)
+    venv = VecMonitor(SB3VecEnv(envs))
     if t.normalize_observations or t.normalize_rewards:
         venv = VecNormalize(venv, norm_obs=t.normalize_observations,
                             norm_reward=t.normalize_rewards, clip_obs=OBS_CLIP, gamma=t.gamma)
