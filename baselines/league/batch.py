@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,7 @@ from gymnasium.vector import AutoresetMode
 from baselines.league.match import match_result
 from baselines.mpo.actor import Actor
 from baselines.mpo.config import ENV_REWARD, MPOConfig
+from baselines.mpo.networks import map_obs
 from baselines.mpo.replay import SequenceAdder
 from baselines.mpo.train import extract_rewards
 from football_env.rewards import channel_key
@@ -58,13 +60,7 @@ class _Rows:
 
     def take(self, batch: Any) -> Any:
         """This agent's rows of a (num_envs, num_agents, ...) array or dict of them."""
-        if isinstance(batch, dict):
-            return {k: v[self.matches, self.players] for k, v in batch.items()}
-        return batch[self.matches, self.players]
-
-
-def _row(obs: Any, j: int) -> Any:
-    return {k: v[j] for k, v in obs.items()} if isinstance(obs, dict) else obs[j]
+        return map_obs(batch, lambda x: x[self.matches, self.players])
 
 
 def _proprio(decoder: Any, obs: dict[str, np.ndarray], shape: tuple[int, int]) -> np.ndarray:
@@ -120,10 +116,10 @@ def play_training_matches(envs: Any, actors: Sequence[Actor], configs: Sequence[
                 if not active[k]:
                     continue
                 state_row = [s[j].numpy() for s in rows.state]
-                seqs = rows.adders[j].add(_row(row_obs, j), state_row, out.action[j],
+                seqs = rows.adders[j].add(map_obs(row_obs, itemgetter(j)), state_row, out.action[j],
                                           out.log_prob[j], r[j], 0.0 if term[k] else 1.0)
                 if done[k]:
-                    seqs += rows.adders[j].end_episode(_row(final, j),
+                    seqs += rows.adders[j].end_episode(map_obs(final, itemgetter(j)),
                                                        [s[j].numpy() for s in out.state])
                 rows.returns[j] += r[j]
                 sinks[k][rows.sides[j]].extend(seqs)

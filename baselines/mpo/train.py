@@ -49,6 +49,7 @@ import os
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +63,7 @@ from baselines.common.progress import progress as progress_bar
 from baselines.mpo.actor import Actor
 from baselines.mpo.config import ENV_REWARD, MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
+from baselines.mpo.networks import map_obs
 from baselines.mpo.priors import PriorPolicy
 from baselines.mpo.replay import SequenceAdder, SequenceReplay
 from football_env import VECTOR_ENTRY_POINTS
@@ -152,15 +154,6 @@ class History:
     train_returns: list[tuple[int, float]] = field(default_factory=list)
 
 
-def _row(obs: Any, i: int) -> Any:
-    """Env ``i``'s observation in a batched (array or dict of arrays) observation."""
-    return {k: v[i] for k, v in obs.items()} if isinstance(obs, dict) else obs[i]
-
-
-def _batch_of_one(obs: Any) -> Any:
-    return {k: v[None] for k, v in obs.items()} if isinstance(obs, dict) else obs[None]
-
-
 class Trainer:
     """Runs MPO on ``config.num_envs`` copies of an environment, with checkpoint/resume.
 
@@ -222,7 +215,7 @@ class Trainer:
             obs, _ = self.eval_env.reset(seed=10_000_000 + self.config.seed * 1_000 + e)
             state, total, done = self.actor.initial_state(1), 0.0, False
             while not done:
-                out = self.actor.act(_batch_of_one(obs), state, deterministic=True)
+                out = self.actor.act(map_obs(obs, lambda x: x[None]), state, deterministic=True)
                 state = out.state
                 obs, r, term, trunc, _ = self.eval_env.step(out.env_action[0])
                 total += float(r)
@@ -255,10 +248,10 @@ class Trainer:
             ep_return += reward
             for i in range(n):
                 row = [s[i].numpy() for s in state]
-                seqs = self.adders[i].add(_row(obs, i), row, out.action[i], out.log_prob[i],
-                                          rewards[i], 0.0 if term[i] else 1.0)
+                seqs = self.adders[i].add(map_obs(obs, itemgetter(i)), row, out.action[i],
+                                          out.log_prob[i], rewards[i], 0.0 if term[i] else 1.0)
                 if done[i]:
-                    seqs += self.adders[i].end_episode(_row(next_obs, i), row)
+                    seqs += self.adders[i].end_episode(map_obs(next_obs, itemgetter(i)), row)
                     c.episodes += 1
                     self.history.train_returns.append((c.env_steps + n, float(ep_return[i])))
                     ep_return[i] = 0.0
