@@ -75,9 +75,10 @@ def cmd_convert(args, cfg: Stage1Config, workdir: Path) -> None:
 
 
 def cmd_track(args, cfg: Stage1Config, workdir: Path) -> None:
-    from baselines.stage1.experts import train_expert
+    from baselines.stage1.experts import train_experts
 
-    records = [train_expert(s, cfg, workdir / "experts") for s in _snippets(workdir)]
+    records = train_experts(_snippets(workdir), cfg, workdir / "experts", args.backend,
+                            args.ray_address)
     for r in records:
         print(f"{r['snippet']:12s} {r['timesteps']:8d} steps  tracked {r['tracked_fraction']:.2f}"
               f"  reward/step {r['mean_reward']:.3f}")
@@ -184,6 +185,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--distill-steps", type=int, default=None,
                         help="NPMP gradient steps (None: the preset's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every step")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="track: experts one after another (local) or one Ray task per "
+                             "snippet (ray; the ray extra)")
+    parser.add_argument("--ray-address", default=None,
+                        help="ray.init(address=...) of a cluster (None: a local instance); "
+                             "the workdir must be on a filesystem every node sees")
     return parser
 
 

@@ -29,6 +29,7 @@ without interruption (same updates, same parameters).
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -382,3 +383,28 @@ def export_expert_record(path: Path, record: dict) -> None:
 def load_expert(out_dir: str | Path, name: str) -> ExpertPolicy:
     """The shareable expert ``<name>.safetensors`` of ``out_dir`` (validated, no pickle)."""
     return ExpertPolicy.load(Path(out_dir) / f"{name}.safetensors")
+
+
+def train_experts(snippets: Sequence[Clip], cfg: Stage1Config, out_dir: str | Path,
+                  backend: str = "local", ray_address: str | None = None) -> list[dict]:
+    """Trains (or resumes) every snippet's expert; returns their records in snippet order.
+
+    ``backend="local"``: one after another in this process. ``"ray"``: one Ray task per
+    snippet (``num_cpus=1``; Ray runs as many at once as the cluster has CPUs), on a local
+    instance or ``ray.init(address=ray_address)``. Each task resumes from its snippet's
+    checkpoint in ``out_dir`` and Ray retries a task whose worker died, so a killed run or
+    task continues where its last checkpoint left it; on a cluster ``out_dir`` must be a
+    folder every node sees (a shared filesystem). Same seeds, same experts either way.
+    """
+    if backend == "local":
+        return [train_expert(s, cfg, out_dir, position=i) for i, s in enumerate(snippets)]
+    if backend != "ray":
+        raise ValueError(f"unknown backend {backend!r}: use 'local' or 'ray'")
+    from baselines.common.extras import require
+
+    ray = require("ray", "for --backend ray")
+    if not ray.is_initialized():
+        kwargs = {"address": ray_address} if ray_address else {}
+        ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+    task = ray.remote(num_cpus=1, max_retries=3)(train_expert)
+    return ray.get([task.remote(s, cfg, str(out_dir), i) for i, s in enumerate(snippets)])
