@@ -3,7 +3,7 @@
 Used to choose the ``boxhead`` preset's starting channel weights and discounts
 (``baselines.stage3.config.boxhead``, ``docs/league.md``): a single ``LeagueAgent`` (no
 population, no self-play) learns for ``--minutes`` against ``--opponent``, printing the mean
-per-channel returns of the last 4 training matches (15 s), then plays ``--eval-matches``
+per-channel returns of the last 4 training matches (15 s, ``--train-seconds``), then plays ``--eval-matches``
 deterministic 90 s matches against each of ``--eval-opponents`` (sides alternate) with
 the league's own evaluation (``MatchWorker.eval_match``).
 
@@ -42,12 +42,16 @@ def main() -> None:
     p.add_argument("--opponent", default="random", help="evaluator trained against")
     p.add_argument("--theta", default="{}", help="JSON: theta^h entries to fix")
     p.add_argument("--mpo", default="{}", help="JSON: MPO settings over the boxhead preset")
+    p.add_argument("--train-seconds", type=float, default=None,
+                   help="training match length (None: the boxhead preset's 15 s)")
     p.add_argument("--eval-matches", type=int, default=12)
     p.add_argument("--eval-opponents", nargs="+", default=["random", "chaser"])
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     torch.set_num_threads(1)
-    cfg = boxhead(mpo={**boxhead().mpo, **json.loads(args.mpo)}, seed=args.seed)
+    cfg = boxhead(mpo={**boxhead().mpo, **json.loads(args.mpo)}, seed=args.seed,
+                  **({} if args.train_seconds is None else
+                     {"train_time_limit": args.train_seconds}))
     env = make_env(cfg.to_dict())
     mpo = mpo_config(cfg, env.observation_space("home_0"))
     theta = sample_hyperparameters(cfg.pbt(), np.random.default_rng(args.seed))
