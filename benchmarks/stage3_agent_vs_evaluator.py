@@ -3,9 +3,9 @@
 Used to choose the ``boxhead`` preset's starting channel weights and discounts
 (``baselines.stage3.config.boxhead``, ``docs/league.md``): a single ``LeagueAgent`` (no
 population, no self-play) learns for ``--minutes`` against ``--opponent``, printing the mean
-per-channel returns of the last 4 training matches (15 s, ``--train-seconds``), then plays ``--eval-matches``
-deterministic 90 s matches against each of ``--eval-opponents`` (sides alternate) with
-the league's own evaluation (``MatchWorker.eval_match``).
+per-channel returns of the last 4 training matches (15 s, ``--train-seconds``), then plays
+``--eval-matches`` deterministic 90 s matches against each of ``--eval-opponents`` (sides
+alternate) with the league's own evaluation (``MatchWorker.eval_match``).
 
     python benchmarks/stage3_agent_vs_evaluator.py --minutes 25 \\
         --theta '{"alpha/closest_velocity_to_ball": 0.3, "alpha/velocity_ball_to_goal": 1.0,
