@@ -100,14 +100,11 @@ class SB3VecEnv(VecEnv):
         self.envs.close()
 
     # SB3 reaches sub-envs' attributes through these; a vector env is one object.
-    def _targets(self, indices: Any) -> Sequence[int]:
-        return list(self._get_indices(indices))
-
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
         subs = getattr(self.envs, "envs", None)
         if subs is not None:
-            return [getattr(subs[i], attr_name) for i in self._targets(indices)]
-        return [getattr(self.envs, attr_name)] * len(self._targets(indices))
+            return [getattr(subs[i], attr_name) for i in self._get_indices(indices)]
+        return [getattr(self.envs, attr_name)] * len(list(self._get_indices(indices)))
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
         raise NotImplementedError("SB3VecEnv cannot set attributes of envs inside a vector env")
@@ -117,7 +114,7 @@ class SB3VecEnv(VecEnv):
         raise NotImplementedError("SB3VecEnv cannot call methods of envs inside a vector env")
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
-        return [False] * len(self._targets(indices))
+        return [False] * len(list(self._get_indices(indices)))
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None] * self.num_envs

@@ -63,10 +63,10 @@ class _Rows:
         return map_obs(batch, lambda x: x[self.matches, self.players])
 
 
-def _proprio(decoder: Any, obs: dict[str, np.ndarray], shape: tuple[int, int]) -> np.ndarray:
-    """Decoder inputs (num_envs * num_agents, P) from batched observations."""
-    return np.concatenate([obs[k].reshape(shape[0] * shape[1], -1)
-                           for k in decoder.proprio_keys], axis=-1)
+def _proprio(decoder: Any, obs: dict[str, np.ndarray]) -> np.ndarray:
+    """Decoder inputs (num_envs * num_agents, P) from (num_envs, num_agents, ...) arrays."""
+    return np.concatenate([v.reshape(v.shape[0] * v.shape[1], -1)
+                           for v in (obs[k] for k in decoder.proprio_keys)], axis=-1)
 
 
 def play_training_matches(envs: Any, actors: Sequence[Actor], configs: Sequence[MPOConfig],
@@ -104,7 +104,7 @@ def play_training_matches(envs: Any, actors: Sequence[Actor], configs: Sequence[
             actions[rows.matches, rows.players] = out.env_action
             acted.append((row_obs, out))
         controls = actions if decoder is None else decoder(
-            _proprio(decoder, obs, (n, num_agents)),
+            _proprio(decoder, obs),
             actions.reshape(n * num_agents, -1)).reshape(n, num_agents, -1)
         next_obs, reward, term, trunc, infos = envs.step(controls)
         done = np.logical_or(term, trunc)
