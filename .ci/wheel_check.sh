@@ -35,5 +35,6 @@ PY
   --width 192 --height 108
 test -s "$work/match.mp4"
 "$work/venv/bin/python" -m pytest -q -p no:cacheprovider -o markers=slow -m "not slow" \
-  tests/football_env/test_bots.py tests/football_env/test_render_and_docs.py
+  tests/football_env/test_bots.py tests/football_env/test_render_and_docs.py \
+  tests/wrappers/test_shipped_decoder.py
 echo "wheel check passed"

@@ -86,14 +86,13 @@ def ship(workdir: Path, report: dict[str, Any], command: str) -> Path:
     """Copies ``workdir``'s best agent into ``football_env/data`` with its provenance."""
     import football_env
     from baselines.common.files import write_json
+    from baselines.common.provenance import code_version
 
     out = Path(football_env.__file__).parent / "data" / "league_boxhead"
     out.parent.mkdir(exist_ok=True)
     meta = json.loads((workdir / "best_agent.json").read_text())
-    version = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
-                             text=True, cwd=Path(__file__).parent).stdout.strip()
     meta["provenance"] = {"command": command, "env_steps": meta.get("env_steps"),
-                          "elo": meta.get("elo"), "code_version": version or "unknown",
+                          "elo": meta.get("elo"), "code_version": code_version(),
                           "run": report["summary"],
                           "benchmark": {k: v for k, v in report.items() if k != "summary"}}
     shutil.copyfile(workdir / "best_agent.safetensors", out.with_suffix(".safetensors"))

@@ -7,13 +7,17 @@ the proprioception input x". The frozen decoder pi(a_t | x_t, z_t) of Stage 1
 current proprioception and z_t to the 56 joint controls.
 
 The decoder runs in NumPy from the safetensors file, so these wrappers need
-neither torch nor a GPU (``safetensors`` is imported on first load). The
+neither torch nor a GPU (``safetensors`` is imported on first load). Without a
+``decoder`` argument they load the decoder shipped with the package for the env's
+walker version (:data:`SHIPPED_DECODERS`; its metadata ``provenance`` names the clips,
+configuration, command and code version that made it, docs/stage1.md its quality). The
 action space is ``Box(-inf, inf, (latent_size,))``: its ``sample()`` draws from
 N(0, I), the stationary marginal of the AR(1) latent prior.
 """
 
 from __future__ import annotations
 
+import importlib.resources
 import json
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -24,6 +28,9 @@ import numpy as np
 from gymnasium import spaces
 
 DECODER_FORMAT = "humanoid-football/npmp-decoder/1"
+
+#: Decoders shipped as package data (``wrappers/data``), by walker version.
+SHIPPED_DECODERS: dict[str, str] = {"2019": "npmp_decoder_2019.safetensors"}
 
 
 def mlp_shapes(inputs: int, hidden: Sequence[int], outputs: int) -> dict[str, tuple[int, ...]]:
@@ -170,6 +177,26 @@ class NPMPDecoder:
                                  f"expects {size}")
 
 
+def shipped_decoder_path(walker_version: str = "2019") -> Path:
+    """Path of the decoder shipped for ``walker_version`` (:data:`SHIPPED_DECODERS`)."""
+    name = SHIPPED_DECODERS.get(str(walker_version))
+    if name is None:
+        raise ValueError(f"no NPMP decoder ships for walker version {walker_version!r} (shipped: "
+                         f"{sorted(SHIPPED_DECODERS)}); train one with `python -m "
+                         "baselines.stage1 all` (docs/stage1.md) and pass its path as decoder=")
+    return Path(str(importlib.resources.files("wrappers") / "data" / name))
+
+
+def resolve_decoder(decoder: str | Path | NPMPDecoder | None, env: Any,
+                    walker_version: str | None = None) -> NPMPDecoder:
+    """``decoder`` loaded; None: the shipped decoder of the env's (or the given) walker."""
+    if isinstance(decoder, NPMPDecoder):
+        return decoder
+    if decoder is None:
+        decoder = shipped_decoder_path(walker_version or env_spec(env)[0] or "2019")
+    return NPMPDecoder.load(decoder)
+
+
 def env_spec(env: Any) -> tuple[str | None, float | None]:
     """(walker version, control timestep) an env declares, or None where it does not.
 
@@ -189,16 +216,17 @@ class NPMPLatentAction(gym.Wrapper):
     Args:
       env: a Gymnasium env with a Dict observation containing the decoder's
         proprioception keys and a Box(56) action space (drills, ``HumanoidFootball-v0``).
-      decoder: path of ``decoder.safetensors`` or a loaded :class:`NPMPDecoder`.
+      decoder: path of ``decoder.safetensors``, a loaded :class:`NPMPDecoder`, or None for
+        the decoder shipped for the env's walker version.
       walker_version, control_timestep: override what the env declares.
 
     ``info["npmp_action"]`` holds the decoded controls of the step.
     """
 
-    def __init__(self, env: gym.Env, decoder: str | Path | NPMPDecoder,
+    def __init__(self, env: gym.Env, decoder: str | Path | NPMPDecoder | None = None,
                  walker_version: str | None = None, control_timestep: float | None = None):
         super().__init__(env)
-        self.decoder = decoder if isinstance(decoder, NPMPDecoder) else NPMPDecoder.load(decoder)
+        self.decoder = resolve_decoder(decoder, env, walker_version)
         version, dt = env_spec(env)
         self.decoder.check_env(walker_version or version, control_timestep or dt,
                                env.observation_space, type(env.unwrapped).__name__)
@@ -230,14 +258,15 @@ class NPMPLatentAction(gym.Wrapper):
 class NPMPLatentActionParallel:
     """PettingZoo ParallelEnv wrapper: every agent acts with a latent; one batched decode per step.
 
-    Wraps ``football_env.parallel_env(...)`` (Dict observations). Attributes not
+    Wraps ``football_env.parallel_env(...)`` (Dict observations); ``decoder`` as in
+    :class:`NPMPLatentAction` (None: the shipped one). Attributes not
     defined here are forwarded to the wrapped env.
     """
 
-    def __init__(self, env: Any, decoder: str | Path | NPMPDecoder,
+    def __init__(self, env: Any, decoder: str | Path | NPMPDecoder | None = None,
                  walker_version: str | None = None, control_timestep: float | None = None):
         self.env = env
-        self.decoder = decoder if isinstance(decoder, NPMPDecoder) else NPMPDecoder.load(decoder)
+        self.decoder = resolve_decoder(decoder, env, walker_version)
         version, dt = env_spec(env)
         for agent in env.possible_agents:
             self.decoder.check_env(walker_version or version, control_timestep or dt,

@@ -79,8 +79,12 @@ def load_npmp(path: str | Path) -> tuple[NPMP, dict]:
 
 
 def distill(rollouts: list[Rollout], attrs: dict, cfg: NPMPConfig, out_dir: str | Path,
-            seed: int = 0) -> tuple[NPMP, list[dict]]:
-    """Trains (or resumes) the NPMP; writes ``npmp.pt``, ``decoder.safetensors``/``.json``."""
+            seed: int = 0, provenance: dict | None = None) -> tuple[NPMP, list[dict]]:
+    """Trains (or resumes) the NPMP; writes ``npmp.pt``, ``decoder.safetensors``/``.json``.
+
+    ``provenance`` (clips, configuration, command, code version) goes into the decoder's
+    metadata unchanged.
+    """
     from tqdm import tqdm
 
     torch.manual_seed(seed)
@@ -129,5 +133,7 @@ def distill(rollouts: list[Rollout], attrs: dict, cfg: NPMPConfig, out_dir: str 
     save()
     meta_decoder = decoder_metadata(model, attrs["proprio_keys"], attrs["proprio_sizes"],
                                     str(attrs["walker_version"]), float(attrs["control_timestep"]))
+    if provenance is not None:
+        meta_decoder["provenance"] = provenance
     save_decoder(model, out_dir / "decoder.safetensors", meta_decoder)
     return model, history

@@ -5,9 +5,12 @@ Files in ``DIR``: ``clips.npz`` (convert), ``experts/<snippet>.safetensors|.json
 private to this folder, they unpickle on load, so never resume from a folder you did not
 write), ``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors`` and
 ``.json`` (distill), ``evaluation.json`` and ``evaluation.png`` (evaluate; the picture
-needs matplotlib, the ``analysis`` extra). Every command resumes or overwrites its
-own outputs only. Mocap: ``--mocap DIR``, else ``$HUMANOID_FOOTBALL_MOCAP``, else the user
-data folder that ``python -m baselines.mocap download`` fills.
+needs matplotlib, the ``analysis`` extra; with the ``video`` extra also
+``decoder_tracking.mp4`` and ``random_latents.mp4``). ``ship`` copies the decoder, with
+the evaluation's means added to its provenance, to the package's shipped decoder
+(``wrappers/data``). Every command resumes or overwrites its own outputs only. Mocap:
+``--mocap DIR``, else ``$HUMANOID_FOOTBALL_MOCAP``, else the user data folder
+that ``python -m baselines.mocap download`` fills.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from pathlib import Path
 
 from baselines.common.extras import require
 from baselines.common.files import remove_stale_temporaries, write_json
+from baselines.common.provenance import code_version, command_line
 from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir, require_mocap_dir
 from baselines.stage1.config import PRESETS, Stage1Config
 
@@ -102,7 +106,10 @@ def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
     attrs, rollouts = read_rollouts(workdir / "rollouts.h5")
     held = holdout_snippets([r.snippet for r in rollouts], cfg.npmp.holdout_fraction, cfg.seed)
     train = [r for r in rollouts if r.snippet not in held]
-    _, history = distill(train, attrs, cfg.npmp, workdir / "npmp", cfg.seed)
+    provenance = {"clips": sorted({r.snippet for r in train}), "held_out": held,
+                  "config": cfg.as_dict(), "command": command_line("baselines.stage1"),
+                  "code_version": code_version()}
+    _, history = distill(train, attrs, cfg.npmp, workdir / "npmp", cfg.seed, provenance)
     write_json(workdir / "npmp" / "holdout.json", held)
     print(f"held out: {held}; final {history[-1]}")
     print(f"decoder -> {workdir / 'npmp' / 'decoder.safetensors'}")
@@ -110,7 +117,7 @@ def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
 
 def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
     from baselines.npmp.train import load_npmp
-    from baselines.stage1.evaluate import compare_random, compare_tracking
+    from baselines.stage1.evaluate import compare_random, compare_tracking, evaluation_summary
 
     snippets = _snippets(workdir)
     held = set(json.loads((workdir / "npmp" / "holdout.json").read_text()))
@@ -124,19 +131,18 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
         print(f"{r['snippet']:12s} {split:8s} {r['expert_fraction']:7.2f} {r['npmp_fraction']:7.2f}"
               f" {r['hold_fraction']:7.2f}  ({r['expert_reward']:.3f}; {r['npmp_reward']:.3f};"
               f" {r['hold_reward']:.3f})")
-    for split in ("train", "held-out"):
-        part = [r for r in rows if r["split"] == split]
-        if part:
-            means = [sum(r[k] for r in part) / len(part)
-                     for k in ("expert_fraction", "npmp_fraction", "hold_fraction")]
-            print(f"{'mean':12s} {split:8s} " + " ".join(f"{m:7.2f}" for m in means))
     random = compare_random(snippets, cfg, workdir / "npmp" / "decoder.safetensors")
-    for name, v in random.items():
-        print(f"{name:15s} upright {v['upright_seconds']:5.2f} s, moved {v['distance_m']:.2f} m")
-    ratio = random["random_latents"]["upright_seconds"] / max(
-        random["random_joints"]["upright_seconds"], 1e-9)
-    print(f"upright time ratio (random latents / random joints): {ratio:.2f}")
     evaluation = {"tracking": rows, "random": random}
+    summary = evaluation_summary(evaluation)
+    for split in ("train", "held-out"):
+        if split in summary:
+            means = summary[split]
+            print(f"{'mean':12s} {split:8s} " + " ".join(
+                f"{means[k]:7.2f}" for k in ("expert", "npmp", "hold")))
+    for name in ("random_latents", "random_joints"):
+        v = summary[name]
+        print(f"{name:15s} upright {v['upright_seconds']:5.2f} s, moved {v['distance_m']:.2f} m")
+    print(f"upright time ratio (random latents / random joints): {summary['upright_ratio']:.2f}")
     write_json(workdir / "evaluation.json", evaluation)
     try:
         from baselines.stage1.plots import plot_evaluation
@@ -145,15 +151,58 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
         print(f"picture -> {workdir / 'evaluation.png'}")
     except ModuleNotFoundError as error:  # matplotlib is the optional "analysis" extra
         print(f"evaluation.png not written: {error}")
+    try:
+        import imageio  # noqa: F401  (the optional "video" extra)
+    except ModuleNotFoundError:
+        print("videos not written: needs the video extra (pip install 'humanoid-football[video]')")
+        return
+    from baselines.stage1.video import write_videos
+
+    for path in write_videos(snippets, held, cfg, model, workdir / "npmp" / "decoder.safetensors",
+                             workdir):
+        print(f"video -> {path}")
+
+
+def cmd_ship(args, cfg: Stage1Config, workdir: Path) -> None:
+    from safetensors import safe_open
+    from safetensors.numpy import save_file
+
+    from baselines.common.files import atomic_path
+    from baselines.stage1.evaluate import evaluation_summary
+    from wrappers.npmp import NPMPDecoder, shipped_decoder_path
+
+    source = workdir / "npmp" / "decoder.safetensors"
+    evaluation = workdir / "evaluation.json"
+    if not evaluation.exists():
+        raise SystemExit(f"{evaluation} not found: run `python -m baselines.stage1 evaluate` "
+                         "first (the shipped file records its measured quality)")
+    decoder = NPMPDecoder.load(source)
+    meta = dict(decoder.metadata)
+    if "provenance" not in meta:
+        raise SystemExit(f"{source} has no provenance: re-run `python -m baselines.stage1 "
+                         "distill` with the same settings (it resumes and re-exports)")
+    meta["provenance"] = dict(meta["provenance"], evaluation=evaluation_summary(
+        json.loads(evaluation.read_text())))
+    out = args.out or shipped_decoder_path(meta["walker_version"])
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with safe_open(str(source), framework="numpy") as f:
+        tensors = {name: f.get_tensor(name) for name in f.keys()}
+    text = json.dumps(meta, indent=2)
+    with atomic_path(out) as tmp:
+        save_file(tensors, str(tmp), metadata={"npmp": text})
+    write_json(out.with_suffix(".json"), meta)
+    NPMPDecoder.load(out)
+    print(f"decoder -> {out} ({out.stat().st_size / 1e6:.2f} MB)")
 
 
 COMMANDS = {"convert": cmd_convert, "track": cmd_track, "rollout": cmd_rollout,
-            "distill": cmd_distill, "evaluate": cmd_evaluate}
+            "distill": cmd_distill, "evaluate": cmd_evaluate, "ship": cmd_ship}
 
 
 #: Optional modules each command needs, and the extra that provides them.
 NEEDS = {"convert": (), "track": ("torch", "stable_baselines3"), "rollout": ("h5py",),
-         "distill": ("torch", "h5py", "safetensors"), "evaluate": ("torch", "safetensors")}
+         "distill": ("torch", "h5py", "safetensors"), "evaluate": ("torch", "safetensors"),
+         "ship": ("safetensors",)}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -185,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--distill-steps", type=int, default=None,
                         help="NPMP gradient steps (None: the preset's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every step")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="ship: where the decoder goes (None: the package's shipped "
+                             "decoder for its walker version, wrappers/data)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local",
                         help="track: experts one after another (local) or one Ray task per "
                              "snippet (ray; the ray extra)")
@@ -201,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     workdir.mkdir(parents=True, exist_ok=True)
     for stale in remove_stale_temporaries(workdir):
         print(f"removed {stale} (left by an interrupted write)")
-    names = list(COMMANDS) if args.command == "all" else [args.command]
+    names = [n for n in COMMANDS if n != "ship"] if args.command == "all" else [args.command]
     for module in dict.fromkeys(m for name in names for m in NEEDS[name]):
         require(module, f"by `python -m baselines.stage1 {args.command}`")
     for name in names:

@@ -131,6 +131,10 @@ def recipe() -> Stage1Config:
       50 k steps, 0.48 at 61 k), so the expert kept is the best one evaluated, starting
       with the initial zero-residual policy; ``stop_at_fraction=0.95`` ends training there
       (7 of the 23 development snippets stop at once or within 6 k steps).
+
+    NPMP: 30 k steps (5 k tracked 0.70 on training snippets, at the hold-pose baseline's
+    0.71; 30 k tracks 0.75 and beats it on held-out snippets, 0.65 vs 0.61): the shipped
+    decoder (``wrappers/data``) is this preset's.
     """
     return Stage1Config(
         data=DataConfig(min_seconds=1.0, max_seconds=2.5, clips=()),
@@ -141,8 +145,8 @@ def recipe() -> Stage1Config:
                           eval_episodes=1),
         rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1),
         npmp=NPMPConfig(encoder_hidden=(256, 256), decoder_hidden=(256, 256, 256), window=16,
-                        batch_size=64, steps=5_000, learning_rate=3e-4, checkpoint_every=500,
-                        holdout_fraction=0.2),
+                        batch_size=64, steps=30_000, learning_rate=3e-4,
+                        checkpoint_every=500, holdout_fraction=0.2),
         eval=EvalConfig(episodes_per_snippet=1, random_episodes=20, max_steps=333),
     )
 

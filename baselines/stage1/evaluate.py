@@ -117,18 +117,24 @@ def random_latent_policy(decoder: NPMPDecoder, rng: np.random.Generator):
     return policy
 
 
+def standing_env(snippets: list[Clip], cfg: Stage1Config):
+    """Tracking env over the snippets that start standing (all of them if none does)."""
+    from baselines.stage1.tracking_env import TrackingEnv
+
+    tall = STANDING_HEIGHT * WALKER_SCALE[str(cfg.walker_version)]
+    standing = [s for s in snippets if s.qpos[0, 2] > tall] or snippets
+    return TrackingEnv(standing, ref_steps=cfg.track.ref_steps,
+                       walker_version=cfg.walker_version, control_timestep=cfg.control_timestep,
+                       min_steps=1)
+
+
 def compare_random(snippets: list[Clip], cfg: Stage1Config, decoder_path: str | Path) -> dict:
     """Random AR(1) latents through the decoder vs random joint actions (mean over episodes).
 
     Each uses its own RNG seeded from ``(cfg.seed, 1)`` / ``(cfg.seed, 2)``.
     """
-    from baselines.stage1.tracking_env import TrackingEnv
-
-    tall = STANDING_HEIGHT * WALKER_SCALE[str(cfg.walker_version)]
-    standing = [s for s in snippets if s.qpos[0, 2] > tall] or snippets
-    env = TrackingEnv(standing, ref_steps=cfg.track.ref_steps,
-                      walker_version=cfg.walker_version, control_timestep=cfg.control_timestep,
-                      min_steps=1)
+    env = standing_env(snippets, cfg)
+    standing = env.clips
     decoder = NPMPDecoder.load(decoder_path)
     # Independent streams: the random-joint baseline must not depend on the decoder.
     latent_rng, joint_rng = (np.random.default_rng([cfg.seed, k]) for k in (1, 2))
@@ -141,3 +147,24 @@ def compare_random(snippets: list[Clip], cfg: Stage1Config, decoder_path: str | 
         out[name] = {"upright_seconds": float(steps * cfg.control_timestep),
                      "distance_m": float(dist)}
     return out
+
+
+def evaluation_summary(evaluation: dict) -> dict:
+    """Means per split of the tracked fractions, and the random-action comparison.
+
+    ``{"train": {"expert": f, "npmp": f, "hold": f, "snippets": n}, "held-out": {...},
+    "random_latents": {...}, "random_joints": {...}, "upright_ratio": r}`` from the
+    ``evaluation.json`` that ``python -m baselines.stage1 evaluate`` writes.
+    """
+    summary: dict = {}
+    for split in ("train", "held-out"):
+        part = [r for r in evaluation["tracking"] if r["split"] == split]
+        if part:
+            summary[split] = {k: float(np.mean([r[f"{k}_fraction"] for r in part]))
+                              for k in ("expert", "npmp", "hold")}
+            summary[split]["snippets"] = len(part)
+    random = evaluation["random"]
+    summary.update(random)
+    summary["upright_ratio"] = random["random_latents"]["upright_seconds"] / max(
+        random["random_joints"]["upright_seconds"], 1e-9)
+    return summary

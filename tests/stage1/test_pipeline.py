@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import json
 
+import gymnasium as gym
 import numpy as np
 
+import drills  # noqa: F401  (registers the drill ids)
 from baselines.stage1.cli import main
 from baselines.stage1.rollouts import read_rollouts
+from wrappers import NPMPDecoder, NPMPLatentAction
 
 
 def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
@@ -33,6 +36,16 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     meta = json.loads((work / "npmp/decoder.json").read_text())
     assert meta["latent_size"] == 60 and meta["control_timestep"] == 0.03
     assert meta["proprio_keys"] == attrs["proprio_keys"]
+    provenance = meta["provenance"]
+    held = json.loads((work / "npmp/holdout.json").read_text())
+    assert sorted(provenance["clips"] + provenance["held_out"]) == sorted(
+        {r.snippet for r in rollouts})
+    assert provenance["held_out"] == held and provenance["config"]["walker_version"] == "2019"
+    assert provenance["command"].startswith("python -m baselines.stage1")
+    assert provenance["code_version"]
+    for video in ("decoder_tracking.mp4", "random_latents.mp4"):
+        data = (work / video).read_bytes()
+        assert data[4:8] == b"ftyp" and len(data) > 1000, video
     evaluation = json.loads((work / "evaluation.json").read_text())
     assert {r["split"] for r in evaluation["tracking"]} == {"train", "held-out"}
     for row in evaluation["tracking"]:
@@ -52,3 +65,18 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     history = json.loads(__import__("torch").load(work / "npmp/npmp.pt",
                                                   weights_only=True)["history"])
     assert history[-1]["step"] == 150 and (work / "npmp/npmp.pt").stat().st_mtime_ns >= mtime
+
+    # Shipping: the evaluated decoder, its provenance extended by the measured means, loads
+    # in the latent wrapper.
+    shipped = tmp_path / "shipped" / "npmp_decoder_2019.safetensors"
+    assert main(["ship", *args, "--out", str(shipped)]) == 0
+    decoder = NPMPDecoder.load(shipped)
+    summary = decoder.metadata["provenance"]["evaluation"]
+    assert summary["train"]["snippets"] + summary["held-out"]["snippets"] == len(
+        evaluation["tracking"])
+    assert summary["random_latents"] == evaluation["random"]["random_latents"]
+    assert json.loads(shipped.with_suffix(".json").read_text()) == decoder.metadata
+    env = NPMPLatentAction(gym.make("HumanoidFollow-v0"), decoder=shipped)
+    env.reset(seed=0)
+    assert env.step(np.zeros(60, np.float32))[0]["joints_pos"].shape == (56,)
+    env.close()
