@@ -1,6 +1,7 @@
-"""Command line: ``python -m baselines.stage2 --workdir DIR --decoder PATH [--tiny]``.
+"""Command line: ``python -m baselines.stage2 --workdir DIR [--decoder PATH] [--tiny]``.
 
-Trains a population of MPO drill experts per drill through the Stage 1 decoder, picks the
+Trains a population of MPO drill experts per drill through the Stage 1 decoder (``--decoder``,
+else the one shipped with the package, ``wrappers/data``), picks the
 best by fitness and distils it into ``DIR/priors/<drill>.safetensors`` (+ ``.json``).
 ``--walker boxhead`` trains on BoxHead's raw actions (no decoder). Rerunning the same command
 resumes where it stopped.
@@ -24,7 +25,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workdir", type=Path, required=True,
                    help="output folder (populations, experts, priors/); reruns resume")
     p.add_argument("--decoder", type=Path, default=None,
-                   help="Stage 1 decoder.safetensors (required for the humanoid)")
+                   help="Stage 1 decoder.safetensors for the humanoid (None: the decoder "
+                        "shipped with the package)")
     p.add_argument("--walker", choices=("humanoid", "boxhead"), default="humanoid",
                    help="boxhead: raw actions, no decoder")
     p.add_argument("--tiny", action="store_true",

@@ -93,8 +93,9 @@ def run_stage2(config: Stage2Config, workdir: str | Path, decoder: str | Path | 
     workdir.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(workdir)
     if config.walker != "boxhead" and decoder is None:
-        raise ValueError("the humanoid acts through the Stage 1 decoder: pass --decoder "
-                         "(only --walker boxhead trains on raw actions)")
+        from wrappers.npmp import shipped_decoder_path
+
+        decoder = shipped_decoder_path("2019")  # the drills' body; --decoder picks another
     if config.walker == "boxhead" and decoder is not None:
         raise ValueError("BoxHead has no NPMP decoder (3 raw actions); omit --decoder")
     if decoder is not None and not Path(decoder).exists():

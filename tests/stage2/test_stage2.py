@@ -120,9 +120,23 @@ def test_boxhead_trains_on_raw_actions_and_resumes(tmp_path) -> None:
     assert summary["drills"][0]["env_steps"] == 2 * 2 * 40
 
 
+def test_humanoid_without_decoder_uses_the_shipped_one(tmp_path, monkeypatch) -> None:
+    from baselines.stage2 import run as stage2_run
+    from baselines.stage2.config import tiny_config
+    from baselines.stage2.priors import file_sha256
+    from wrappers.npmp import shipped_decoder_path
+
+    seen = []
+    monkeypatch.setattr(stage2_run, "run_drill",
+                        lambda drill, config, workdir, decoder, sha, log: seen.append(
+                            (decoder, sha)) or {"drill": drill})
+    summary = stage2_run.run_stage2(tiny_config(), tmp_path, None, show_progress=False)
+    shipped = shipped_decoder_path("2019")
+    assert summary["decoder"] == str(shipped) and summary["walker"] == "humanoid"
+    assert seen and all(d == shipped and sha == file_sha256(shipped) for d, sha in seen)
+
+
 def test_cli_refuses_bad_decoder_choices(tmp_path) -> None:
-    with pytest.raises(SystemExit, match="--decoder"):
-        main(["--workdir", str(tmp_path), "--tiny"])
     with pytest.raises(SystemExit, match="BoxHead has no NPMP decoder"):
         main(["--workdir", str(tmp_path), "--tiny", "--walker", "boxhead", "--decoder", "x"])
     with pytest.raises(SystemExit, match="not found"):
