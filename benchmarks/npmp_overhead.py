@@ -2,11 +2,11 @@
 
     python benchmarks/npmp_overhead.py [--decoder PATH] [--steps 300]
 
-Without ``--decoder`` a paper-size decoder (3x1024, 60-d latent) with random
-weights is written to a temporary file (needs torch); the decoder itself runs in
-NumPy. Prints steps/s of the raw single-agent drill env and of the wrapped env,
-and of the 2v2 football ParallelEnv raw and wrapped (four players, one batched
-forward), with the ratios.
+Without ``--decoder`` it measures the decoder shipped with the package (3x256) and a
+paper-size decoder (3x1024, 60-d latent, random weights written to a temporary file;
+needs torch); the decoders run in NumPy. Prints steps/s of the raw single-agent drill
+env and of the wrapped env, and of the 2v2 football ParallelEnv raw and wrapped (four
+players, one batched forward), with the ratios.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import numpy as np
 import drills  # noqa: F401
 import football_env
 from wrappers import NPMPLatentAction, NPMPLatentActionParallel
+from wrappers.npmp import shipped_decoder_path
 
 
 def paper_decoder(folder: Path) -> Path:
@@ -67,19 +68,21 @@ def main() -> None:
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:
-        path = args.decoder or paper_decoder(Path(tmp))
-        raw = gym.make(args.drill)
-        wrapped = NPMPLatentAction(gym.make(args.drill), path)
-        r_raw = rate(raw, lambda: rng.uniform(-1, 1, 56), args.steps)
-        r_npmp = rate(wrapped, lambda: rng.standard_normal(60), args.steps)
-        print(f"{args.drill}: raw {r_raw:7.1f} steps/s, NPMP {r_npmp:7.1f} steps/s, "
-              f"ratio {r_npmp / r_raw:.2f}")
-        p_raw = football_env.parallel_env()
-        p_npmp = NPMPLatentActionParallel(football_env.parallel_env(), path)
-        q_raw = rate_parallel(p_raw, lambda: rng.uniform(-1, 1, 56), args.steps)
-        q_npmp = rate_parallel(p_npmp, lambda: rng.standard_normal(60), args.steps)
-        print(f"football 2v2: raw {q_raw:7.1f} steps/s, NPMP {q_npmp:7.1f} steps/s, "
-              f"ratio {q_npmp / q_raw:.2f}")
+        decoders = ({"given": args.decoder} if args.decoder else
+                    {"shipped": shipped_decoder_path("2019"),
+                     "paper-size": paper_decoder(Path(tmp))})
+        r_raw = rate(gym.make(args.drill), lambda: rng.uniform(-1, 1, 56), args.steps)
+        q_raw = rate_parallel(football_env.parallel_env(), lambda: rng.uniform(-1, 1, 56),
+                              args.steps)
+        for name, path in decoders.items():
+            wrapped = NPMPLatentAction(gym.make(args.drill), path)
+            r_npmp = rate(wrapped, lambda: rng.standard_normal(60), args.steps)
+            print(f"{args.drill}, {name} decoder: raw {r_raw:7.1f} steps/s, NPMP "
+                  f"{r_npmp:7.1f} steps/s, ratio {r_npmp / r_raw:.2f}")
+            p_npmp = NPMPLatentActionParallel(football_env.parallel_env(), path)
+            q_npmp = rate_parallel(p_npmp, lambda: rng.standard_normal(60), args.steps)
+            print(f"football 2v2, {name} decoder: raw {q_raw:7.1f} steps/s, NPMP "
+                  f"{q_npmp:7.1f} steps/s, ratio {q_npmp / q_raw:.2f}")
 
 
 if __name__ == "__main__":
