@@ -14,36 +14,35 @@ import torch
 from gymnasium.vector import AutoresetMode
 
 import football_env
-from baselines.league.agent import AgentTeam
+from baselines.league.agent import AgentTeam, LeagueAgent
 from baselines.league.batch import play_training_matches
 from baselines.league.match import play_match
+from baselines.mpo.football import FOOTBALL_CHANNELS, football_observation_spec
+from baselines.mpo.presets import smoke_config
 from football_env.vector import FootballSelfPlayVectorEnv
 from tests.league.test_agent import _setup
+from wrappers import NPMPDecoder, NPMPLatentActionParallel
+from wrappers.npmp import shipped_decoder_path
 
 KWARGS = {"team_size": 2, "walker": "boxhead", "time_limit": 0.6}
+
+
+def _constant_mean(agents):
+    for k, agent in enumerate(agents):
+        weights = agent.learner.policy_state_dict()
+        weights["mean.weight"] = torch.zeros_like(weights["mean.weight"])
+        weights["mean.bias"] = torch.linspace(-0.5, 0.5, len(weights["mean.bias"])) * (k + 1)
+        agent.actor.load_policy(weights)
+    return agents
 
 
 def _two_agents():
     env, a0 = _setup(seed=0)
     _, a1 = _setup(seed=1)
-    for k, agent in enumerate((a0, a1)):
-        weights = agent.learner.policy_state_dict()
-        weights["mean.weight"] = torch.zeros_like(weights["mean.weight"])
-        weights["mean.bias"] = torch.linspace(-0.5, 0.5, len(weights["mean.bias"])) * (k + 1)
-        agent.actor.load_policy(weights)
-    return env, [a0, a1]
+    return env, _constant_mean([a0, a1])
 
 
-def test_batched_matches_equal_one_play_match_each():
-    kwargs = KWARGS
-    env = football_env.parallel_env(**kwargs)
-    _, agents = _two_agents()
-    pairs, seeds = [(0, 1), (1, 1), (1, 0)], [5, 6, 7]
-    envs = FootballSelfPlayVectorEnv(3, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
-    actors = [a.actor for a in agents]
-    reports = play_training_matches(envs, actors, [a.config for a in agents], pairs, seeds,
-                                    deterministic=True)
-    envs.close()
+def _compare_with_play_match(env, agents, pairs, seeds, reports):
     for (i, j), seed, report in zip(pairs, seeds, reports):
         sinks = ([], [])
         teams = [AgentTeam(agents[k].actor, agents[k].config, sinks[s].append,
@@ -65,6 +64,43 @@ def test_batched_matches_equal_one_play_match_each():
                     else:  # log-probabilities: batched float32 rounding
                         np.testing.assert_allclose(ours[key], theirs[key], rtol=1e-5,
                                                    err_msg=key)
+
+
+def test_batched_matches_equal_one_play_match_each():
+    _, agents = _two_agents()
+    env = football_env.parallel_env(**KWARGS)
+    pairs, seeds = [(0, 1), (1, 1), (1, 0)], [5, 6, 7]
+    envs = FootballSelfPlayVectorEnv(3, autoreset_mode=AutoresetMode.DISABLED, **KWARGS)
+    reports = play_training_matches(envs, [a.actor for a in agents],
+                                    [a.config for a in agents], pairs, seeds,
+                                    deterministic=True)
+    envs.close()
+    _compare_with_play_match(env, agents, pairs, seeds, reports)
+
+
+def test_batched_latent_matches_decode_like_the_latent_wrapper():
+    """Humanoids acting in the shipped decoder's latent space: one batched decode over every
+    (match, player) row gives the matches that ``NPMPLatentActionParallel`` gives one by
+    one (Stage 3's humanoid path)."""
+    kwargs = {"team_size": 1, "time_limit": 0.3}
+    decoder = NPMPDecoder.load(shipped_decoder_path("2019"))
+    env = NPMPLatentActionParallel(football_env.parallel_env(**kwargs), decoder)
+    space, action_space = env.observation_space("home_0"), env.action_space("home_0")
+    assert action_space.shape == (60,)
+    cfg = smoke_config(observation_spec=football_observation_spec(space),
+                       channels=FOOTBALL_CHANNELS, use_lstm=False, batch_size=4,
+                       encoder_sizes=(16,), policy_head_sizes=(16,), critic_head_sizes=(16,),
+                       player_encoder_sizes=(8,), attention_heads=2, attention_dim=8,
+                       replay_capacity=200)
+    agents = _constant_mean([LeagueAgent(f"a{k}", space, action_space, cfg, {}, seed=k)
+                             for k in range(2)])
+    pairs, seeds = [(0, 1), (1, 0)], [3, 4]
+    envs = FootballSelfPlayVectorEnv(2, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
+    reports = play_training_matches(envs, [a.actor for a in agents],
+                                    [a.config for a in agents], pairs, seeds, decoder=decoder,
+                                    deterministic=True)
+    envs.close()
+    _compare_with_play_match(env, agents, pairs, seeds, reports)
 
 
 def test_batched_matches_check_their_inputs():
