@@ -15,8 +15,9 @@ Measures, on uniformly random actions (2v2 humanoids, walker 2019 by default):
     and a Gymnasium ``AsyncVectorEnv`` of single envs (one process per core);
   * scaling: 1, 2, 4, ... matches in one process: control steps/s of all matches
     together, and memory per match (resident, and allocated by MuJoCo).
-Prints the load average (``os.getloadavg``) beside each section and the cores the
-vector env kept busy (CPU time / wall time): other processes on the machine skew every
+The one-env share of the physics limit is also given in CPU time (``time.thread_time``
+of both loops). Prints the load average (``os.getloadavg``) beside each section and the
+cores the vector env kept busy (CPU time / wall time): other processes on the machine skew every
 figure (with Linux's autogroup scheduling a loaded machine gives this session one fair
 share however many threads or processes it runs), so compare figures of one run only.
 """
@@ -60,15 +61,16 @@ def bench_ours(steps: int, resets: int, walker_version: str) -> dict[str, float]
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     actions = rng.uniform(-1, 1, (steps, len(env.agents), 56))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.thread_time()
     for i in range(steps):
         env.step(dict(zip(env.agents, actions[i])))
     step_rate = steps / (time.perf_counter() - start)
+    cpu_rate = steps / (time.thread_time() - cpu)
     start = time.perf_counter()
     for seed in range(resets):
         env.reset(seed=seed)
     reset_ms = 1e3 * (time.perf_counter() - start) / resets
-    return {"steps_per_s": step_rate, "reset_ms": reset_ms}
+    return {"steps_per_s": step_rate, "cpu_steps_per_s": cpu_rate, "reset_ms": reset_ms}
 
 
 def bench_physics(steps: int, walker_version: str) -> dict[str, float]:
@@ -80,13 +82,15 @@ def bench_physics(steps: int, walker_version: str) -> dict[str, float]:
     rng = np.random.default_rng(0)
     n = steps * scene.n_substeps
     controls = rng.uniform(-1, 1, (steps, scene.num_players, 56))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.thread_time()
     for i in range(steps):
         d.ctrl[scene.actuator_ids] = controls[i]
         for _ in range(scene.n_substeps):
             mujoco.mj_step(m, d)
     rate = n / (time.perf_counter() - start)
-    return {"mj_step_per_s": rate, "control_limit_per_s": rate / scene.n_substeps}
+    cpu_rate = n / (time.thread_time() - cpu)
+    return {"mj_step_per_s": rate, "control_limit_per_s": rate / scene.n_substeps,
+            "cpu_control_limit_per_s": cpu_rate / scene.n_substeps}
 
 
 def bench_dm_control(steps: int, resets: int, walker_version: str) -> dict[str, float]:
@@ -186,7 +190,9 @@ def main(argv=None) -> None:
     runs = [(bench_ours(args.steps, args.resets, v), bench_physics(args.steps, v))
             for _ in range(args.repeats)]
     ours = {"steps_per_s": max(r[0]["steps_per_s"] for r in runs),
+            "cpu_steps_per_s": max(r[0]["cpu_steps_per_s"] for r in runs),
             "reset_ms": min(r[0]["reset_ms"] for r in runs)}
+    cpu_limit = max(r[1]["cpu_control_limit_per_s"] for r in runs)
     physics = max((r[1] for r in runs), key=lambda p: p["mj_step_per_s"])
     peer = bench_dm_control(min(args.steps, 300), max(3, args.resets // 5), v)
     limit = physics["control_limit_per_s"]
@@ -198,7 +204,8 @@ def main(argv=None) -> None:
           f"      ({physics['mj_step_per_s']:.0f} mj_step/s)")
     print(f"ratio vs dm_control: {ours['steps_per_s'] / peer['steps_per_s']:.2f}x steps/s, "
           f"{peer['reset_ms'] / ours['reset_ms']:.0f}x faster reset; "
-          f"share of the one-core physics limit: {ours['steps_per_s'] / limit:.0%}")
+          f"share of the one-core physics limit: {ours['steps_per_s'] / limit:.0%} "
+          f"(in CPU time, which other load skews less: {ours['cpu_steps_per_s'] / cpu_limit:.1%})")
 
     print(f"\nmatches in one process ({args.vector_steps} steps each, {cores} threads)")
     print(f"{'matches':>8s}{'steps/s':>10s}{'x one env':>10s}{'MB/match':>10s}"

@@ -37,6 +37,8 @@ def _config(args) -> Stage1Config:
         cfg.npmp = replace(cfg.npmp, steps=args.distill_steps)
     if args.rollouts is not None:
         cfg.rollout = replace(cfg.rollout, rollouts_per_expert=args.rollouts)
+    if args.action_noise is not None:
+        cfg.rollout = replace(cfg.rollout, action_noise=args.action_noise)
     if args.walker_version is not None:
         cfg.walker_version = args.walker_version
     cfg.seed = args.seed
@@ -231,6 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="PPO timesteps per expert (None: the preset's)")
     parser.add_argument("--rollouts", type=int, default=None,
                         help="rollouts per expert (None: the preset's)")
+    parser.add_argument("--action-noise", type=float, default=None,
+                        help="std of the Gaussian noise on the experts' actions in rollouts "
+                             "(None: the preset's)")
     parser.add_argument("--distill-steps", type=int, default=None,
                         help="NPMP gradient steps (None: the preset's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every step")
