@@ -11,6 +11,7 @@ those at the next start.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import math
 import os
@@ -85,3 +86,9 @@ def write_json(path: str | os.PathLike[str], value: Any, indent: int = 1) -> Pat
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(value, indent=indent))
     return path
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """Hex SHA-256 of a file's bytes (which decoder a prior or an evaluation belongs to)."""
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()

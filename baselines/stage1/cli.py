@@ -6,11 +6,13 @@ private to this folder, they unpickle on load, so never resume from a folder you
 write), ``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors`` and
 ``.json`` (distill), ``evaluation.json`` and ``evaluation.png`` (evaluate; the picture
 needs matplotlib, the ``analysis`` extra; with the ``video`` extra also
-``decoder_tracking.mp4`` and ``random_latents.mp4``). ``ship`` copies the decoder, with
-the evaluation's means added to its provenance, to the package's shipped decoder
-(``wrappers/data``). Every command resumes or overwrites its own outputs only. Mocap:
-``--mocap DIR``, else ``$HUMANOID_FOOTBALL_MOCAP``, else the user data folder
-that ``python -m baselines.mocap download`` fills.
+``decoder_tracking.mp4`` and ``random_latents.mp4``). ``dagger`` appends rollouts of the
+NPMP in the loop, labelled by the experts, to ``rollouts.h5`` for a further ``distill``;
+``ship`` copies the decoder, with the evaluation's means added to its provenance, to the
+package's shipped decoder (``wrappers/data``); ``all`` runs neither. Every command resumes
+or overwrites its own outputs only. Mocap: ``--mocap DIR``, else
+``$HUMANOID_FOOTBALL_MOCAP``, else the user data folder that ``python -m baselines.mocap
+download`` fills.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from baselines.common.extras import require
-from baselines.common.files import remove_stale_temporaries, write_json
+from baselines.common.files import file_sha256, remove_stale_temporaries, write_json
 from baselines.common.provenance import code_version, command_line
 from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir, require_mocap_dir
 from baselines.stage1.config import PRESETS, Stage1Config
@@ -101,6 +103,21 @@ def cmd_rollout(args, cfg: Stage1Config, workdir: Path) -> None:
     print(f"{len(rollouts)} rollouts, {steps} steps -> {workdir / 'rollouts.h5'}")
 
 
+def cmd_dagger(args, cfg: Stage1Config, workdir: Path) -> None:
+    from baselines.npmp.train import load_npmp
+    from baselines.stage1.rollouts import collect
+
+    ckpt = workdir / "npmp" / "npmp.pt"
+    if not ckpt.exists():
+        raise SystemExit(f"{ckpt} not found: run `python -m baselines.stage1 distill` first")
+    model, _ = load_npmp(ckpt)
+    added = collect(_snippets(workdir), cfg, workdir / "experts", workdir / "rollouts.h5", model)
+    steps = sum(len(r.action) for r in added)
+    print(f"DAgger: {len(added)} rollouts, {steps} steps of the NPMP in the loop, labelled by "
+          f"the experts, appended to {workdir / 'rollouts.h5'}; continue with `distill "
+          "--distill-steps N` (N above the steps done)")
+
+
 def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
     from baselines.npmp.train import distill, holdout_snippets
     from baselines.stage1.rollouts import read_rollouts
@@ -109,6 +126,7 @@ def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
     held = holdout_snippets([r.snippet for r in rollouts], cfg.npmp.holdout_fraction, cfg.seed)
     train = [r for r in rollouts if r.snippet not in held]
     provenance = {"clips": sorted({r.snippet for r in train}), "held_out": held,
+                  "dagger_rounds": int(attrs.get("dagger_rounds", 0)),
                   "config": cfg.as_dict(), "command": command_line("baselines.stage1"),
                   "code_version": code_version()}
     _, history = distill(train, attrs, cfg.npmp, workdir / "npmp", cfg.seed, provenance)
@@ -134,7 +152,8 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
               f" {r['hold_fraction']:7.2f}  ({r['expert_reward']:.3f}; {r['npmp_reward']:.3f};"
               f" {r['hold_reward']:.3f})")
     random = compare_random(snippets, cfg, workdir / "npmp" / "decoder.safetensors")
-    evaluation = {"tracking": rows, "random": random}
+    evaluation = {"tracking": rows, "random": random,
+                  "decoder_sha256": file_sha256(workdir / "npmp" / "decoder.safetensors")}
     summary = evaluation_summary(evaluation)
     for split in ("train", "held-out"):
         if split in summary:
@@ -178,13 +197,16 @@ def cmd_ship(args, cfg: Stage1Config, workdir: Path) -> None:
     if not evaluation.exists():
         raise SystemExit(f"{evaluation} not found: run `python -m baselines.stage1 evaluate` "
                          "first (the shipped file records its measured quality)")
+    measured = json.loads(evaluation.read_text())
+    if measured.get("decoder_sha256") != file_sha256(source):
+        raise SystemExit(f"{evaluation} did not measure the current {source}: run `python -m "
+                         "baselines.stage1 evaluate` again before shipping")
     decoder = NPMPDecoder.load(source)
     meta = dict(decoder.metadata)
     if "provenance" not in meta:
         raise SystemExit(f"{source} has no provenance: re-run `python -m baselines.stage1 "
                          "distill` with the same settings (it resumes and re-exports)")
-    meta["provenance"] = dict(meta["provenance"], evaluation=evaluation_summary(
-        json.loads(evaluation.read_text())))
+    meta["provenance"] = dict(meta["provenance"], evaluation=evaluation_summary(measured))
     out = args.out or shipped_decoder_path(meta["walker_version"])
     out.parent.mkdir(parents=True, exist_ok=True)
     with safe_open(str(source), framework="numpy") as f:
@@ -198,13 +220,14 @@ def cmd_ship(args, cfg: Stage1Config, workdir: Path) -> None:
 
 
 COMMANDS = {"convert": cmd_convert, "track": cmd_track, "rollout": cmd_rollout,
-            "distill": cmd_distill, "evaluate": cmd_evaluate, "ship": cmd_ship}
+            "distill": cmd_distill, "evaluate": cmd_evaluate, "dagger": cmd_dagger,
+            "ship": cmd_ship}
 
 
 #: Optional modules each command needs, and the extra that provides them.
 NEEDS = {"convert": (), "track": ("torch", "stable_baselines3"), "rollout": ("h5py",),
          "distill": ("torch", "h5py", "safetensors"), "evaluate": ("torch", "safetensors"),
-         "ship": ("safetensors",)}
+         "dagger": ("torch", "h5py", "stable_baselines3"), "ship": ("safetensors",)}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -258,7 +281,8 @@ def main(argv: list[str] | None = None) -> int:
     workdir.mkdir(parents=True, exist_ok=True)
     for stale in remove_stale_temporaries(workdir):
         print(f"removed {stale} (left by an interrupted write)")
-    names = [n for n in COMMANDS if n != "ship"] if args.command == "all" else [args.command]
+    names = ([n for n in COMMANDS if n not in ("dagger", "ship")] if args.command == "all"
+             else [args.command])
     for module in dict.fromkeys(m for name in names for m in NEEDS[name]):
         require(module, f"by `python -m baselines.stage1 {args.command}`")
     for name in names:

@@ -10,12 +10,15 @@ File format (HDF5, ``rollouts.h5``; see docs/stage1.md):
 
 * root attributes: ``format`` = "humanoid-football/stage1-rollouts/1",
   ``proprio_keys``, ``proprio_sizes`` (JSON lists), ``reference_dim``,
-  ``ref_steps``, ``control_timestep``, ``walker_version``, ``action_noise``;
+  ``ref_steps``, ``control_timestep``, ``walker_version``, ``action_noise``,
+  ``dagger_rounds`` (DAgger rounds appended, 0 for expert rollouts only; files without
+  it have none);
 * ``rollouts/<i>`` groups with datasets ``proprio`` (L, P) float32 (proprioception
   x_t flattened in ``proprio_keys`` order), ``reference`` (L, R) float32 (the
   ``reference`` observation: x_{t+1:t+k} relative to x_t), ``action`` (L, 56)
   float32 (noiseless expert action a_t, absolute controls), ``applied_action``
-  (L, 56) (with noise) and ``reward`` (L,); attributes ``snippet``,
+  (L, 56) (with noise; in DAgger rollouts the NPMP's controls) and ``reward`` (L,);
+  attributes ``snippet``,
   ``start_step``, ``terminated``.
 """
 
@@ -36,12 +39,19 @@ FORMAT = "humanoid-football/stage1-rollouts/1"
 
 
 def rollout_expert(model, env, episodes: int, noise: float, rng: np.random.Generator,
-                   seed: int = 0) -> list[Rollout]:
-    """Noisy rollouts of one expert in its (residual, flat) expert env from random starts."""
+                   seed: int = 0, driver=None) -> list[Rollout]:
+    """Noisy rollouts of one expert in its (residual, flat) expert env from random starts.
+
+    ``driver`` (``policy(obs) -> controls`` with ``reset()``, e.g. the NPMP in the loop):
+    it acts instead of the expert, which still labels every visited state with its own
+    action (DAgger, Ross et al. 2011): the data then covers the states the driver reaches.
+    """
     flat, base = env.env, env.unwrapped
     out = []
     for k in range(episodes):
         obs, _ = base.reset(seed=seed + k)
+        if driver is not None:
+            driver.reset()
         start = base.step_index
         rows: dict[str, list] = {n: [] for n in ("proprio", "reference", "action", "applied",
                                                  "reward")}
@@ -50,7 +60,8 @@ def rollout_expert(model, env, episodes: int, noise: float, rng: np.random.Gener
             flat_obs = flat.observation(obs)
             residual = model.predict(flat_obs, deterministic=True)[0]
             action = env.action(residual)
-            applied = np.clip(action + noise * rng.standard_normal(action.shape), -1.0, 1.0)
+            acting = action if driver is None else driver(obs)
+            applied = np.clip(acting + noise * rng.standard_normal(action.shape), -1.0, 1.0)
             rows["proprio"].append(flat_obs[: -obs[REFERENCE_KEY].size])
             rows["reference"].append(obs[REFERENCE_KEY])
             rows["action"].append(action)
@@ -65,7 +76,8 @@ def rollout_expert(model, env, episodes: int, noise: float, rng: np.random.Gener
     return out
 
 
-def write_rollouts(path: str | Path, rollouts: list[Rollout], base_env, noise: float) -> None:
+def write_rollouts(path: str | Path, rollouts: list[Rollout], base_env, noise: float,
+                   dagger_rounds: int = 0) -> None:
     """Writes rollouts in the format of the module docstring, atomically."""
     import h5py
 
@@ -79,7 +91,8 @@ def write_rollouts(path: str | Path, rollouts: list[Rollout], base_env, noise: f
                 "reference_dim": int(base_env.observation_space[REFERENCE_KEY].shape[0]),
                 "ref_steps": json.dumps([int(s) for s in base_env.ref_steps]),
                 "control_timestep": float(base_env.control_timestep),
-                "walker_version": base_env.walker_version, "action_noise": float(noise)})
+                "walker_version": base_env.walker_version, "action_noise": float(noise),
+                "dagger_rounds": int(dagger_rounds)})
             group = f.create_group("rollouts")
             for i, r in enumerate(rollouts):
                 g = group.create_group(str(i))
@@ -110,19 +123,35 @@ def read_rollouts(path: str | Path) -> tuple[dict, list[Rollout]]:
 
 
 def collect(snippets: list[Clip], cfg: Stage1Config, experts_dir: str | Path,
-            out_path: str | Path) -> list[Rollout]:
-    """Rolls out every snippet's expert ``cfg.rollout.rollouts_per_expert`` times."""
+            out_path: str | Path, npmp=None) -> list[Rollout]:
+    """Rolls out every snippet's expert ``cfg.rollout.rollouts_per_expert`` times.
+
+    With ``npmp`` (a trained ``baselines.npmp.NPMP``) it is a DAgger round instead: the
+    NPMP in the loop (encoder mean -> decoder, as ``evaluate`` drives it) acts, the experts
+    label, and the new rollouts are appended to those already in ``out_path`` (seeds offset
+    by the round, so every round visits new starts).
+    """
     from tqdm import tqdm
 
+    from baselines.stage1.evaluate import npmp_tracking_policy
     from baselines.stage1.experts import load_expert, make_env
 
-    rng = np.random.default_rng(cfg.seed)
+    previous: list[Rollout] = []
+    rounds = 0
+    if npmp is not None:
+        attrs, previous = read_rollouts(out_path)
+        rounds = int(attrs.get("dagger_rounds", 0)) + 1
+    rng = np.random.default_rng(cfg.seed if rounds == 0 else [cfg.seed, rounds])
     rollouts: list[Rollout] = []
     env = None
     for i, snippet in enumerate(tqdm(snippets, desc="rollouts", unit="expert")):
         env = make_env(snippet, cfg)
         model = load_expert(experts_dir, snippet.name)
+        driver = (None if npmp is None
+                  else npmp_tracking_policy(npmp, env.unwrapped.proprio_keys))
         rollouts += rollout_expert(model, env, cfg.rollout.rollouts_per_expert,
-                                   cfg.rollout.action_noise, rng, seed=cfg.seed + 1000 * i)
-    write_rollouts(out_path, rollouts, env.unwrapped, cfg.rollout.action_noise)
+                                   cfg.rollout.action_noise, rng,
+                                   seed=cfg.seed + 1000 * i + 100_000 * rounds, driver=driver)
+    write_rollouts(out_path, previous + rollouts, env.unwrapped, cfg.rollout.action_noise,
+                   rounds)
     return rollouts

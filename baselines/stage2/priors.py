@@ -15,7 +15,6 @@ reads the same files for analysis.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
@@ -24,16 +23,12 @@ import numpy as np
 import torch
 from torch import nn
 
+from baselines.common.files import file_sha256
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.networks import PolicyNetwork
 from baselines.policy import load_policy, policy_paths
 
 ROLE = "drill_prior"
-
-
-def file_sha256(path: str | Path) -> str:
-    with open(path, "rb") as f:
-        return hashlib.file_digest(f, "sha256").hexdigest()
 
 
 class DrillPrior(nn.Module):

@@ -6,6 +6,7 @@ import json
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import drills  # noqa: F401  (registers the drill ids)
 from baselines.stage1.cli import main
@@ -80,3 +81,18 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     env.reset(seed=0)
     assert env.step(np.zeros(60, np.float32))[0]["joints_pos"].shape == (56,)
     env.close()
+
+    # A DAgger round: the NPMP in the loop acts, the experts label; appended, then distilled
+    # further. The evaluation is then stale, so shipping waits for a new one.
+    before_rollouts = len(rollouts)
+    assert main(["dagger", *args]) == 0
+    attrs, rollouts = read_rollouts(work / "rollouts.h5")
+    assert attrs["dagger_rounds"] == 1 and len(rollouts) == 2 * before_rollouts
+    for r in rollouts[before_rollouts:]:
+        assert len(r.action) == len(r.applied_action) >= 1
+        assert not np.allclose(r.action, r.applied_action)  # the NPMP acted, not the expert
+    assert main(["distill", *args, "--distill-steps", "160"]) == 0
+    meta = json.loads((work / "npmp/decoder.json").read_text())
+    assert meta["provenance"]["dagger_rounds"] == 1
+    with pytest.raises(SystemExit, match="did not measure the current"):
+        main(["ship", *args, "--out", str(shipped)])
