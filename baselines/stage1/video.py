@@ -1,7 +1,7 @@
 """Short mp4s of the motor prior (``python -m baselines.stage1 evaluate``, the video extra).
 
 ``decoder_tracking.mp4``: the decoder in the loop, driven by the encoder, tracking the
-first training snippet from its start; ``random_latents.mp4``: random AR(1) latents through
+longest training snippet from its start; ``random_latents.mp4``: random AR(1) latents through
 the exported decoder from a standing pose (one free run of ``evaluate.compare_random``,
 until the walker is down).
 A free camera follows the walker from the side. Clips end where the episode ends.
@@ -70,8 +70,8 @@ def free_run_video(env, policy, path: str | Path, max_steps: int, height: float)
 
 def write_videos(snippets: list, held_out: set[str], cfg, model, decoder_path: str | Path,
                  out_dir: str | Path) -> list[Path]:
-    """Both videos into ``out_dir``: the first training snippet; the free run lasts at most
-    ``cfg.eval.max_steps``, as in the evaluation."""
+    """Both videos into ``out_dir``: the longest training snippet (the first of equals); the
+    free run lasts at most ``cfg.eval.max_steps``, as in the evaluation."""
     from baselines.stage1.evaluate import (
         npmp_tracking_policy,
         random_latent_policy,
@@ -82,7 +82,8 @@ def write_videos(snippets: list, held_out: set[str], cfg, model, decoder_path: s
     from wrappers.npmp import NPMPDecoder
 
     out_dir = Path(out_dir)
-    snippet = next((s for s in snippets if s.name not in held_out), snippets[0])
+    training = [s for s in snippets if s.name not in held_out] or snippets
+    snippet = max(training, key=lambda s: s.num_steps)
     tracking = make_env(snippet, cfg, random_start=False).unwrapped
     paths = [tracking_video(tracking, npmp_tracking_policy(model, tracking.proprio_keys),
                             out_dir / "decoder_tracking.mp4")]
