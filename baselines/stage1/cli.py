@@ -111,7 +111,9 @@ def cmd_dagger(args, cfg: Stage1Config, workdir: Path) -> None:
     if not ckpt.exists():
         raise SystemExit(f"{ckpt} not found: run `python -m baselines.stage1 distill` first")
     model, _ = load_npmp(ckpt)
-    added = collect(_snippets(workdir), cfg, workdir / "experts", workdir / "rollouts.h5", model)
+    held = set(json.loads((workdir / "npmp" / "holdout.json").read_text()))
+    training = [s for s in _snippets(workdir) if s.name not in held]  # held-out stay unseen
+    added = collect(training, cfg, workdir / "experts", workdir / "rollouts.h5", model)
     steps = sum(len(r.action) for r in added)
     print(f"DAgger: {len(added)} rollouts, {steps} steps of the NPMP in the loop, labelled by "
           f"the experts, appended to {workdir / 'rollouts.h5'}; continue with `distill "

@@ -87,8 +87,10 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     before_rollouts = len(rollouts)
     assert main(["dagger", *args]) == 0
     attrs, rollouts = read_rollouts(work / "rollouts.h5")
-    assert attrs["dagger_rounds"] == 1 and len(rollouts) == 2 * before_rollouts
-    for r in rollouts[before_rollouts:]:
+    added = rollouts[before_rollouts:]
+    assert attrs["dagger_rounds"] == 1 and len(added) == before_rollouts // 2  # 1 of 2 snippets
+    assert {r.snippet for r in added}.isdisjoint(held)
+    for r in added:
         assert len(r.action) == len(r.applied_action) >= 1
         assert not np.allclose(r.action, r.applied_action)  # the NPMP acted, not the expert
     assert main(["distill", *args, "--distill-steps", "160"]) == 0
