@@ -179,10 +179,17 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
     except ModuleNotFoundError:
         print("videos not written: needs the video extra (pip install 'humanoid-football[video]')")
         return
+    import mujoco
+
     from baselines.stage1.video import write_videos
 
-    for path in write_videos(snippets, held, cfg, model, workdir / "npmp" / "decoder.safetensors",
-                             workdir):
+    try:
+        paths = write_videos(snippets, held, cfg, model,
+                             workdir / "npmp" / "decoder.safetensors", workdir)
+    except (mujoco.FatalError, RuntimeError) as error:  # no GL context on this machine
+        print(f"videos not written: {error} (headless: set MUJOCO_GL=osmesa or egl)")
+        return
+    for path in paths:
         print(f"video -> {path}")
 
 
