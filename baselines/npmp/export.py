@@ -6,7 +6,8 @@ decoder MLP (ELU between layers, tanh on the output) and ``proprio_mean`` /
 holds the JSON also written next to it as ``decoder.json``:
 ``format``, ``latent_size``, ``action_size``, ``proprio_keys``, ``proprio_sizes``,
 ``hidden``, ``activation``, ``output``, ``walker_version``, ``control_timestep``,
-``ar_alpha``, ``normalisation`` and, from ``python -m baselines.stage1 distill``,
+``ar_alpha``, ``normalisation``, ``steps`` (training steps of the weights) and, from
+``python -m baselines.stage1 distill``,
 ``provenance`` (``clips``, ``held_out``, ``config``, ``command``, ``code_version``, and
 ``evaluation`` once ``stage1 ship`` packaged it). ``wrappers.NPMPLatentAction`` loads it
 without torch.

@@ -133,6 +133,7 @@ def distill(rollouts: list[Rollout], attrs: dict, cfg: NPMPConfig, out_dir: str 
     save()
     meta_decoder = decoder_metadata(model, attrs["proprio_keys"], attrs["proprio_sizes"],
                                     str(attrs["walker_version"]), float(attrs["control_timestep"]))
+    meta_decoder["steps"] = step  # the training steps of these weights
     if provenance is not None:
         meta_decoder["provenance"] = provenance
     save_decoder(model, out_dir / "decoder.safetensors", meta_decoder)

@@ -1,18 +1,18 @@
 """Command line of Stage 1: ``python -m baselines.stage1 <command> --workdir DIR [--tiny]``.
 
-Files in ``DIR``: ``clips.npz`` (convert), ``experts/<snippet>.safetensors|.json``
-(track; the shareable experts) beside ``experts/<snippet>.zip`` (SB3 resume checkpoints:
-private to this folder, they unpickle on load, so never resume from a folder you did not
-write), ``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors`` and
-``.json`` (distill), ``evaluation.json`` and ``evaluation.png`` (evaluate; the picture
-needs matplotlib, the ``analysis`` extra; with the ``video`` extra also
-``decoder_tracking.mp4`` and ``random_latents.mp4``). ``dagger`` appends rollouts of the
-NPMP in the loop, labelled by the experts, to ``rollouts.h5`` for a further ``distill``;
-``ship`` copies the decoder, with the evaluation's means added to its provenance, to the
-package's shipped decoder (``wrappers/data``); ``all`` runs neither. Every command resumes
-or overwrites its own outputs only. Mocap: ``--mocap DIR``, else
-``$HUMANOID_FOOTBALL_MOCAP``, else the user data folder that ``python -m baselines.mocap
-download`` fills.
+Files in ``DIR``: ``clips.npz`` (convert), ``experts/<snippet>.safetensors|.json`` (track;
+the shareable experts) beside ``experts/<snippet>.zip`` (SB3 resume checkpoints: private to
+this folder, they unpickle on load, so never resume from a folder you did not write),
+``rollouts.h5`` (rollout), ``npmp/npmp.pt``, ``npmp/decoder.safetensors`` and ``.json``
+(distill), ``evaluation.json`` and ``evaluation.png`` (evaluate; the picture needs
+matplotlib, the ``analysis`` extra; with the ``video`` extra also ``decoder_tracking.mp4``
+and ``random_latents.mp4``). ``dagger`` appends rollouts of the NPMP in the loop, labelled
+by the experts, to ``rollouts.h5`` for a further ``distill``; ``ship`` copies the decoder,
+with the evaluation's means added to its provenance, to the package's shipped decoder
+(``wrappers/data``). ``all`` runs convert, track, rollout, distill, the preset's DAgger
+rounds (each a ``dagger`` and a further ``distill``) and evaluate. Every command resumes or
+overwrites its own outputs only. Mocap: ``--mocap DIR``, else ``$HUMANOID_FOOTBALL_MOCAP``,
+else the user data folder that ``python -m baselines.mocap download`` fills.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from baselines.common.extras import require
-from baselines.common.files import file_sha256, remove_stale_temporaries, write_json
+from baselines.common.files import remove_stale_temporaries, write_json
 from baselines.common.provenance import code_version, command_line
 from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir, require_mocap_dir
 from baselines.stage1.config import PRESETS, Stage1Config
@@ -120,10 +120,12 @@ def cmd_dagger(args, cfg: Stage1Config, workdir: Path) -> None:
           "--distill-steps N` (N above the steps done)")
 
 
-def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
+def cmd_distill(args, cfg: Stage1Config, workdir: Path, steps: int | None = None) -> None:
+    """Distils to ``steps`` NPMP steps (None: ``cfg.npmp.steps``), resuming."""
     from baselines.npmp.train import distill, holdout_snippets
     from baselines.stage1.rollouts import read_rollouts
 
+    steps = cfg.npmp.steps if steps is None else steps
     attrs, rollouts = read_rollouts(workdir / "rollouts.h5")
     held = holdout_snippets([r.snippet for r in rollouts], cfg.npmp.holdout_fraction, cfg.seed)
     train = [r for r in rollouts if r.snippet not in held]
@@ -131,15 +133,34 @@ def cmd_distill(args, cfg: Stage1Config, workdir: Path) -> None:
                   "dagger_rounds": int(attrs.get("dagger_rounds", 0)),
                   "config": cfg.as_dict(), "command": command_line("baselines.stage1"),
                   "code_version": code_version()}
-    _, history = distill(train, attrs, cfg.npmp, workdir / "npmp", cfg.seed, provenance)
+    _, history = distill(train, attrs, replace(cfg.npmp, steps=steps), workdir / "npmp",
+                         cfg.seed, provenance)
     write_json(workdir / "npmp" / "holdout.json", held)
     print(f"held out: {held}; final {history[-1]}")
     print(f"decoder -> {workdir / 'npmp' / 'decoder.safetensors'}")
 
 
+def dagger_rounds(args, cfg: Stage1Config, workdir: Path) -> None:
+    """The preset's DAgger rounds (part of ``all``): round r appends rollouts (skipped when
+    ``rollouts.h5`` already holds it) and distils to ``npmp.steps + (r + 1) *
+    dagger_distill_steps``."""
+    from baselines.stage1.rollouts import dagger_rounds_done
+
+    for r in range(cfg.rollout.dagger_rounds):
+        if dagger_rounds_done(workdir / "rollouts.h5") <= r:
+            cmd_dagger(args, cfg, workdir)
+        cmd_distill(args, cfg, workdir,
+                    cfg.npmp.steps + (r + 1) * cfg.rollout.dagger_distill_steps)
+
+
 def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
     from baselines.npmp.train import load_npmp
-    from baselines.stage1.evaluate import compare_random, compare_tracking, evaluation_summary
+    from baselines.stage1.evaluate import (
+        compare_random,
+        compare_tracking,
+        evaluation_summary,
+        weights_sha256,
+    )
 
     snippets = _snippets(workdir)
     held = set(json.loads((workdir / "npmp" / "holdout.json").read_text()))
@@ -155,7 +176,7 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
               f" {r['hold_reward']:.3f})")
     random = compare_random(snippets, cfg, workdir / "npmp" / "decoder.safetensors")
     evaluation = {"tracking": rows, "random": random,
-                  "decoder_sha256": file_sha256(workdir / "npmp" / "decoder.safetensors")}
+                  "weights_sha256": weights_sha256(workdir / "npmp" / "decoder.safetensors")}
     summary = evaluation_summary(evaluation)
     for split in ("train", "held-out"):
         if split in summary:
@@ -198,7 +219,7 @@ def cmd_ship(args, cfg: Stage1Config, workdir: Path) -> None:
     from safetensors.numpy import save_file
 
     from baselines.common.files import atomic_path
-    from baselines.stage1.evaluate import evaluation_summary
+    from baselines.stage1.evaluate import evaluation_summary, weights_sha256
     from wrappers.npmp import NPMPDecoder, shipped_decoder_path
 
     source = workdir / "npmp" / "decoder.safetensors"
@@ -207,7 +228,7 @@ def cmd_ship(args, cfg: Stage1Config, workdir: Path) -> None:
         raise SystemExit(f"{evaluation} not found: run `python -m baselines.stage1 evaluate` "
                          "first (the shipped file records its measured quality)")
     measured = json.loads(evaluation.read_text())
-    if measured.get("decoder_sha256") != file_sha256(source):
+    if measured.get("weights_sha256") != weights_sha256(source):
         raise SystemExit(f"{evaluation} did not measure the current {source}: run `python -m "
                          "baselines.stage1 evaluate` again before shipping")
     decoder = NPMPDecoder.load(source)
@@ -232,6 +253,9 @@ COMMANDS = {"convert": cmd_convert, "track": cmd_track, "rollout": cmd_rollout,
             "distill": cmd_distill, "evaluate": cmd_evaluate, "dagger": cmd_dagger,
             "ship": cmd_ship}
 
+
+#: The steps of ``all``, in order ("dagger": the preset's rounds, ``dagger_rounds``).
+ALL = ("convert", "track", "rollout", "distill", "dagger", "evaluate")
 
 #: Optional modules each command needs, and the extra that provides them.
 NEEDS = {"convert": (), "track": ("torch", "stable_baselines3"), "rollout": ("h5py",),
@@ -290,10 +314,10 @@ def main(argv: list[str] | None = None) -> int:
     workdir.mkdir(parents=True, exist_ok=True)
     for stale in remove_stale_temporaries(workdir):
         print(f"removed {stale} (left by an interrupted write)")
-    names = ([n for n in COMMANDS if n not in ("dagger", "ship")] if args.command == "all"
-             else [args.command])
+    names = list(ALL) if args.command == "all" else [args.command]
     for module in dict.fromkeys(m for name in names for m in NEEDS[name]):
         require(module, f"by `python -m baselines.stage1 {args.command}`")
     for name in names:
-        COMMANDS[name](args, cfg, workdir)
+        run = dagger_rounds if args.command == "all" and name == "dagger" else COMMANDS[name]
+        run(args, cfg, workdir)
     return 0

@@ -48,6 +48,10 @@ class TrackConfig:
 class RolloutConfig:
     rollouts_per_expert: int = 100
     action_noise: float = 0.1
+    #: DAgger rounds of ``all`` after the first distillation (``stage1 dagger``), each
+    #: followed by ``dagger_distill_steps`` more NPMP steps.
+    dagger_rounds: int = 0
+    dagger_distill_steps: int = 0
 
 
 @dataclass
@@ -86,7 +90,8 @@ def tiny() -> Stage1Config:
         track=TrackConfig(timesteps=2048, n_steps=512, batch_size=128, n_epochs=2,
                           learning_rate=3e-4, net_arch=(64, 64), checkpoint_every=1024,
                           eval_episodes=2),
-        rollout=RolloutConfig(rollouts_per_expert=3, action_noise=0.1),
+        rollout=RolloutConfig(rollouts_per_expert=3, action_noise=0.1, dagger_rounds=1,
+                              dagger_distill_steps=10),
         npmp=NPMPConfig(latent_size=60, encoder_hidden=(64, 64), decoder_hidden=(64, 64, 64),
                         window=8, batch_size=32, steps=150, learning_rate=1e-3,
                         checkpoint_every=50, holdout_fraction=0.3),
@@ -101,7 +106,8 @@ def small() -> Stage1Config:
         track=TrackConfig(timesteps=40_000, n_steps=2048, batch_size=256, n_epochs=5,
                           learning_rate=3e-4, net_arch=(256, 256), checkpoint_every=10_000,
                           eval_episodes=3),
-        rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1),
+        rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1, dagger_rounds=1,
+                              dagger_distill_steps=15_000),
         npmp=NPMPConfig(encoder_hidden=(256, 256), decoder_hidden=(256, 256, 256), window=16,
                         batch_size=64, steps=3_000, learning_rate=3e-4, checkpoint_every=500,
                         holdout_fraction=0.2),
@@ -132,9 +138,10 @@ def recipe() -> Stage1Config:
       with the initial zero-residual policy; ``stop_at_fraction=0.95`` ends training there
       (7 of the 23 development snippets stop at once or within 6 k steps).
 
-    NPMP: 30 k steps (5 k tracked 0.70 on training snippets, at the hold-pose baseline's
-    0.71; 30 k tracks 0.75 and beats it on held-out snippets, 0.65 vs 0.61): the shipped
-    decoder (``wrappers/data``) is this preset's.
+    NPMP: 30 k steps, then one DAgger round (the NPMP in the loop, labelled by the experts)
+    and 15 k more steps: the shipped decoder (``wrappers/data``). Fraction tracked on
+    training / held-out snippets: 5 k steps 0.70 / 0.60, 30 k 0.75 / 0.65, 45 k without
+    DAgger 0.75 / 0.61, 45 k with it 0.79 / 0.66 (hold pose 0.71 / 0.61).
     """
     return Stage1Config(
         data=DataConfig(min_seconds=1.0, max_seconds=2.5, clips=()),
@@ -143,7 +150,8 @@ def recipe() -> Stage1Config:
                           log_std_init=-1.0, residual_scale=0.5, normalize_observations=True,
                           select_every=5_000, stop_at_fraction=0.95, checkpoint_every=10_240,
                           eval_episodes=1),
-        rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1),
+        rollout=RolloutConfig(rollouts_per_expert=20, action_noise=0.1, dagger_rounds=1,
+                              dagger_distill_steps=15_000),
         npmp=NPMPConfig(encoder_hidden=(256, 256), decoder_hidden=(256, 256, 256), window=16,
                         batch_size=64, steps=30_000, learning_rate=3e-4,
                         checkpoint_every=500, holdout_fraction=0.2),

@@ -168,3 +168,18 @@ def evaluation_summary(evaluation: dict) -> dict:
     summary["upright_ratio"] = random["random_latents"]["upright_seconds"] / max(
         random["random_joints"]["upright_seconds"], 1e-9)
     return summary
+
+
+def weights_sha256(decoder_path: str | Path) -> str:
+    """SHA-256 of a decoder file's tensors (names and bytes), not of its metadata: what an
+    evaluation measured, unchanged when a resumed ``distill`` rewrites the provenance."""
+    import hashlib
+
+    from safetensors import safe_open
+
+    digest = hashlib.sha256()
+    with safe_open(str(decoder_path), framework="numpy") as f:
+        for name in sorted(f.keys()):
+            digest.update(name.encode())
+            digest.update(np.ascontiguousarray(f.get_tensor(name)).tobytes())
+    return digest.hexdigest()

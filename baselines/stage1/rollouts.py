@@ -122,6 +122,14 @@ def read_rollouts(path: str | Path) -> tuple[dict, list[Rollout]]:
     return attrs, rollouts
 
 
+def dagger_rounds_done(path: str | Path) -> int:
+    """DAgger rounds already appended to a rollout file (0 when it has none)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return int(f.attrs.get("dagger_rounds", 0))
+
+
 def collect(snippets: list[Clip], cfg: Stage1Config, experts_dir: str | Path,
             out_path: str | Path, npmp=None) -> list[Rollout]:
     """Rolls out every snippet's expert ``cfg.rollout.rollouts_per_expert`` times.

@@ -27,12 +27,14 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
         assert (work / name).exists(), name
 
     attrs, rollouts = read_rollouts(work / "rollouts.h5")
-    assert len(rollouts) == 2 * 3 and attrs["walker_version"] == "2019"
+    # 2 snippets x 3 expert rollouts, then the preset's DAgger round on the training snippet
+    assert len(rollouts) == 2 * 3 + 3 and attrs["walker_version"] == "2019"
+    assert attrs["dagger_rounds"] == 1
     assert sum(attrs["proprio_sizes"]) == rollouts[0].proprio.shape[1]
     for r in rollouts:
         assert len(r.action) == len(r.proprio) == len(r.reference) >= 1
         assert np.all(np.abs(r.action) <= 1.0)
-        assert not np.allclose(r.action, r.applied_action)  # noise was applied
+        assert not np.allclose(r.action, r.applied_action)  # noise (or the NPMP) acted
 
     meta = json.loads((work / "npmp/decoder.json").read_text())
     assert meta["latent_size"] == 60 and meta["control_timestep"] == 0.03
@@ -42,6 +44,7 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     assert sorted(provenance["clips"] + provenance["held_out"]) == sorted(
         {r.snippet for r in rollouts})
     assert provenance["held_out"] == held and provenance["config"]["walker_version"] == "2019"
+    assert provenance["dagger_rounds"] == 1 and meta["steps"] == 160
     assert provenance["command"].startswith("python -m baselines.stage1")
     assert provenance["code_version"]
     for video in ("decoder_tracking.mp4", "random_latents.mp4"):
@@ -65,7 +68,7 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     assert main(["distill", *args]) == 0
     history = json.loads(__import__("torch").load(work / "npmp/npmp.pt",
                                                   weights_only=True)["history"])
-    assert history[-1]["step"] == 150 and (work / "npmp/npmp.pt").stat().st_mtime_ns >= mtime
+    assert history[-1]["step"] == 160 and (work / "npmp/npmp.pt").stat().st_mtime_ns >= mtime
 
     # Shipping: the evaluated decoder, its provenance extended by the measured means, loads
     # in the latent wrapper.
@@ -82,19 +85,16 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     assert env.step(np.zeros(60, np.float32))[0]["joints_pos"].shape == (56,)
     env.close()
 
-    # A DAgger round: the NPMP in the loop acts, the experts label; appended, then distilled
-    # further. The evaluation is then stale, so shipping waits for a new one.
+    # One more DAgger round by hand: the NPMP in the loop acts, the experts label; appended,
+    # then distilled further. The evaluation is then stale, so shipping waits for a new one.
     before_rollouts = len(rollouts)
     assert main(["dagger", *args]) == 0
     attrs, rollouts = read_rollouts(work / "rollouts.h5")
     added = rollouts[before_rollouts:]
-    assert attrs["dagger_rounds"] == 1 and len(added) == before_rollouts // 2  # 1 of 2 snippets
+    assert attrs["dagger_rounds"] == 2 and len(added) == 3  # the training snippet only
     assert {r.snippet for r in added}.isdisjoint(held)
-    for r in added:
-        assert len(r.action) == len(r.applied_action) >= 1
-        assert not np.allclose(r.action, r.applied_action)  # the NPMP acted, not the expert
-    assert main(["distill", *args, "--distill-steps", "160"]) == 0
+    assert main(["distill", *args, "--distill-steps", "170"]) == 0
     meta = json.loads((work / "npmp/decoder.json").read_text())
-    assert meta["provenance"]["dagger_rounds"] == 1
+    assert meta["provenance"]["dagger_rounds"] == 2
     with pytest.raises(SystemExit, match="did not measure the current"):
         main(["ship", *args, "--out", str(shipped)])
