@@ -32,7 +32,7 @@ class DrillVectorEnv(ThreadedSyncVectorEnv):
     Args:
       drill: a ``DrillEnv`` subclass.
       num_envs: drills.
-      num_threads: worker threads (default: the cores this process may use).
+      num_threads: worker threads (default: ``football_env.vector.default_num_threads``).
       autoreset_mode: Gymnasium ``AutoresetMode`` (default ``NEXT_STEP``).
       max_episode_steps: not supported (``gym.make_vec`` passes None); use ``time_limit``.
     """
@@ -48,7 +48,7 @@ class DrillVectorEnv(ThreadedSyncVectorEnv):
         overrides.pop("render_mode", None)
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        runner = ChunkRunner(num_envs, num_threads)
+        runner = ChunkRunner(num_envs, num_threads, overrides.get("walker"))
         envs = replicate(drill(**overrides), num_envs, runner.chunks,
                          lambda env, share: env.replica(share))
         if prior_view:

@@ -70,8 +70,12 @@ from football_env.scenarios import with_scenario
 from football_env.validation import check_actions
 
 
-def default_num_threads() -> int:
-    """The cores this process may run on."""
+def default_num_threads(walker: str | None = None) -> int:
+    """The cores this process may run on; one for BoxHead walkers, whose physics is too
+    cheap for threads to pay (4 BoxHead 1v1 matches: 2152 control steps/s on one thread,
+    1331 on two, 2 cores; humanoids gain 1.9x)."""
+    if walker == "boxhead":
+        return 1
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
@@ -81,10 +85,11 @@ def default_num_threads() -> int:
 class ChunkRunner:
     """Runs ``fn(indices)`` over fixed contiguous chunks of ``range(n)`` in parallel:
     chunk 0 on the calling thread, the others on a pool of native threads. Chunk c is
-    always the same set of indices (its items may share one ``MjModel``)."""
+    always the same set of indices (its items may share one ``MjModel``). ``walker`` picks
+    the default thread count (``default_num_threads``)."""
 
-    def __init__(self, n: int, num_threads: int | None = None):
-        threads = default_num_threads() if num_threads is None else int(num_threads)
+    def __init__(self, n: int, num_threads: int | None = None, walker: str | None = None):
+        threads = default_num_threads(walker) if num_threads is None else int(num_threads)
         if threads < 1:
             raise ValueError(f"num_threads must be >= 1, got {num_threads!r}")
         self.chunks = [c for c in np.array_split(np.arange(n), min(threads, n)) if c.size]
@@ -159,7 +164,7 @@ class MatchBatch:
 
     Args:
       num_matches: N.
-      num_threads: worker threads (default: the cores this process may use).
+      num_threads: worker threads (default: ``default_num_threads(walker)``).
       **game_kwargs: ``FootballGame`` keywords.
 
     After ``run`` the arrays below hold, per match, the latest step (or reset):
@@ -174,7 +179,7 @@ class MatchBatch:
         if not isinstance(num_matches, (int, np.integer)) or num_matches < 1:
             raise ValueError(f"num_matches must be a positive integer, got {num_matches!r}")
         self.num_matches = n = int(num_matches)
-        self.runner = ChunkRunner(n, num_threads)
+        self.runner = ChunkRunner(n, num_threads, game_kwargs.get("walker"))
         template = FootballGame(**game_kwargs)
         self.games: list[FootballGame] = replicate(
             template, n, self.runner.chunks, lambda g, share: g.replica(share))
@@ -315,7 +320,7 @@ class FootballSelfPlayVectorEnv(_Autoreset):
 
     Args:
       num_envs: matches.
-      num_threads: worker threads (default: all cores this process may use).
+      num_threads: worker threads (default: ``default_num_threads(walker)``).
       autoreset_mode: Gymnasium ``AutoresetMode`` (default ``NEXT_STEP``; ``SAME_STEP``
         puts the ended episodes' last observations and infos in ``infos["final_obs"]``
         / ``infos["final_info"]`` with the ``_final_obs`` mask).
