@@ -107,11 +107,17 @@ def read_safetensors(path: str | Path, key: str, file_format: str,
 
 
 class NPMPDecoder:
-    """The frozen decoder MLP (ELU hidden layers, tanh output) in NumPy, batched."""
+    """The frozen decoder MLP (ELU hidden layers, tanh output) in NumPy, batched.
+
+    Each layer's product accumulates in float64 and is rounded to float32, so a row decodes
+    to the same float32 controls whatever the batch around it (BLAS kernels sum in an
+    order that depends on the batch size; float32 sums would differ in the last bit, which
+    the physics amplifies): a vector env's batched decode reproduces the single env's.
+    """
 
     def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], proprio_mean: np.ndarray,
                  proprio_std: np.ndarray, metadata: Mapping[str, Any]):
-        self.layers = [(w.astype(np.float32).T.copy(), b.astype(np.float32)) for w, b in layers]
+        self.layers = [(w.astype(np.float64).T.copy(), b.astype(np.float64)) for w, b in layers]
         self.proprio_mean = proprio_mean.astype(np.float32)
         self.proprio_inv_std = (1.0 / proprio_std).astype(np.float32)
         self.metadata = dict(metadata)
@@ -146,7 +152,7 @@ class NPMPDecoder:
         h = np.concatenate([(np.asarray(proprio, np.float32) - self.proprio_mean)
                             * self.proprio_inv_std, np.asarray(z, np.float32)], axis=-1)
         for i, (w, b) in enumerate(self.layers):
-            h = h @ w + b
+            h = (h @ w + b).astype(np.float32)
             if i < len(self.layers) - 1:
                 h = np.where(h > 0, h, np.expm1(np.minimum(h, 0.0)))  # ELU
         return np.tanh(h)
