@@ -10,9 +10,13 @@ Measures, on uniformly random actions (2v2 humanoids, walker 2019 by default):
   * dm_control's composer soccer with the same walkers (upright initializer);
   * the machine: ``football_env.vector`` with matches on every core (one thread per
     core) against the all-core physics limit (cores x one-core mj_step rate /
-    substeps), raw ``mj_step`` in threads (does the GIL let the cores work?) and
-    ``mujoco.rollout`` (open-loop, its own thread pool) as physics-only references,
-    and a Gymnasium ``AsyncVectorEnv`` of single envs (one process per core);
+    substeps), raw ``mj_step`` in threads and ``mujoco.rollout`` (its own thread
+    pool) on the same open loop as physics-only references, and a Gymnasium
+    ``AsyncVectorEnv`` of single envs (one process per core);
+  * the same states: the vector env (and the one env) step by step against raw
+    ``mj_step`` replaying each step's states and controls on the same threads
+    (``bench_same_states``), the share of the physics limit least skewed by load,
+    turbo clocks and the states' cost (falls, contacts);
   * scaling: 1, 2, 4, ... matches in one process: control steps/s of all matches
     together, and memory per match (resident, and allocated by MuJoCo).
 The one-env share of the physics limit is also given in CPU time (``time.thread_time``
@@ -27,6 +31,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from typing import Any
 
 import gymnasium as gym
 import mujoco
@@ -122,36 +127,91 @@ def bench_vector(envs: FootballSelfPlayVectorEnv, steps: int) -> tuple[float, fl
     return envs.num_envs * steps / wall, (time.process_time() - cpu) / wall
 
 
-def bench_threaded_physics(envs: FootballSelfPlayVectorEnv, steps: int) -> dict[str, float]:
-    """Raw mj_step (no Python per substep) on the matches' own data, one thread per chunk,
-    and ``mujoco.rollout`` of the same number of steps: physics-only references."""
-    runner, scene = envs.batch.runner, envs.batch.games[0].scene
-    n_sub = scene.n_substeps
-    games = envs.batch.games
+#: The state raw mj_step replays: everything the dynamics read, warm-start included.
+REPLAY_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_WARMSTART
+
+
+def copy_to_scratch(games: list, scratch: list, actions: np.ndarray) -> None:
+    """Each game's state and controls, with ``actions`` (games, players, 56) applied, into
+    its scratch ``MjData``."""
+    state = np.empty(mujoco.mj_stateSize(games[0].scene.model, REPLAY_STATE))
+    for g, data, action in zip(games, scratch, actions):
+        scene = g.scene
+        mujoco.mj_getState(scene.model, scene.data, state, REPLAY_STATE)
+        mujoco.mj_setState(scene.model, data, state, REPLAY_STATE)
+        data.ctrl[:] = scene.data.ctrl
+        data.ctrl[scene.actuator_ids] = action
+
+
+def raw_substeps(games: list, scratch: list, indices) -> None:
+    """One control step of raw mj_step on the scratch data of ``games[indices]``."""
+    for j in indices:
+        scene = games[j].scene
+        scene.activate()
+        for _ in range(scene.n_substeps):
+            mujoco.mj_step(scene.model, scratch[j])
+
+
+def bench_same_states(envs: Any, steps: int) -> dict[str, float]:
+    """An env against raw ``mj_step`` on the very states it steps: before every step each
+    match's state and controls are copied into a scratch ``MjData`` and simulated by raw
+    mj_step (a vector env's: on its own threads, each match on its own pitch), then the
+    env takes the step; the two alternate, so load and clock changes hit both alike.
+    ``envs``: a ``FootballSelfPlayVectorEnv`` or a ``parallel_env``. Returns both rates and
+    the env's share of the raw one (the physics limit on these states)."""
+    vector = isinstance(envs, FootballSelfPlayVectorEnv)
+    games = envs.batch.games if vector else [envs.game]
+    scratch = [mujoco.MjData(g.scene.model) for g in games]
+    shape = (len(games), envs.num_agents if vector else len(envs.agents), 56)
+    rng = np.random.default_rng(1)
+    raw_time = env_time = 0.0
+    for _ in range(steps):
+        actions = rng.uniform(-1, 1, shape)
+        copy_to_scratch(games, scratch, actions)
+        start = time.perf_counter()
+        if vector:
+            envs.batch.runner.run(lambda chunk: raw_substeps(games, scratch, chunk))
+        else:
+            raw_substeps(games, scratch, [0])
+        raw_time += time.perf_counter() - start
+        start = time.perf_counter()
+        envs.step(actions if vector else dict(zip(envs.agents, actions[0])))
+        env_time += time.perf_counter() - start
+    n = len(games) * steps
+    return {"env": n / env_time, "raw": n / raw_time, "share": raw_time / env_time}
+
+
+def bench_rollout(envs: FootballSelfPlayVectorEnv, steps: int) -> dict[str, float]:
+    """Open-loop physics from the matches' current states under random controls held for
+    each control step: raw mj_step on the env's threads vs ``mujoco.rollout``."""
+    from mujoco import rollout
+
+    games, runner = envs.batch.games, envs.batch.runner
+    scene = games[0].scene
+    m, n_sub = scene.model, scene.n_substeps
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty((len(games), mujoco.mj_stateSize(m, spec)))
+    for j, g in enumerate(games):
+        mujoco.mj_getState(g.scene.model, g.scene.data, state[j], spec)
+    control = np.zeros((len(games), steps * n_sub, m.nu))
+    held = np.random.default_rng(2).uniform(-1, 1, (len(games), steps, scene.actuator_ids.size))
+    control[:, :, scene.actuator_ids.ravel()] = np.repeat(held, n_sub, axis=1)
+    datas = [mujoco.MjData(m) for _ in games]
 
     def work(chunk):
-        for _ in range(steps):
-            for j in chunk:
-                for _ in range(n_sub):
-                    mujoco.mj_step(games[j].scene.model, games[j].scene.data)
+        for j in chunk:
+            mujoco.mj_setState(m, datas[j], state[j], spec)
+            for t in range(steps * n_sub):
+                datas[j].ctrl[:] = control[j, t]
+                mujoco.mj_step(m, datas[j])
 
     start = time.perf_counter()
     runner.run(work)
     threads = len(games) * steps / (time.perf_counter() - start)
-    from mujoco import rollout
-
-    m = scene.model
-    size = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    state = np.empty((len(games), size))
-    for j, g in enumerate(games):
-        mujoco.mj_getState(g.scene.model, g.scene.data, state[j],
-                           mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    control = np.zeros((len(games), steps * n_sub, m.nu))
-    datas = [mujoco.MjData(m) for _ in range(runner.num_threads)]
     with rollout.Rollout(nthread=runner.num_threads) as pool:
-        pool.rollout(m, datas, state, control)  # warm-up
+        pool.rollout(m, datas[:runner.num_threads], state, control)  # warm-up
         start = time.perf_counter()
-        pool.rollout(m, datas, state, control)
+        pool.rollout(m, datas[:runner.num_threads], state, control)
         rolled = len(games) * steps / (time.perf_counter() - start)
     return {"threads": threads, "rollout": rolled}
 
@@ -224,8 +284,12 @@ def main(argv=None) -> None:
             envs.close()
     best_n = max(args.matches)
     envs = table[best_n][1]
-    refs = bench_threaded_physics(envs, max(20, args.vector_steps // 3))
+    same = bench_same_states(envs, max(20, args.vector_steps // 3))
+    refs = bench_rollout(envs, max(20, args.vector_steps // 3))
     envs.close()
+    one = football_env.parallel_env(walker_version=v, time_limit=1e6)
+    one.reset(seed=0)
+    one_same = bench_same_states(one, max(60, args.vector_steps))
     best = max(rate for rate, _ in table.values())
     async_rate = bench_async(args.vector_steps, cores, v)
     ceiling = cores * limit
@@ -233,10 +297,15 @@ def main(argv=None) -> None:
     print(f"{'all-core physics limit (cores x one-core limit)':50s}{ceiling:8.0f} steps/s")
     print(f"{'football_env.vector, best of the table':50s}{best:8.0f}  "
           f"({best / ceiling:.0%} of the limit, {best / ours['steps_per_s']:.2f}x one env)")
-    print(f"{f'raw mj_step in {cores} threads, {best_n} matches':50s}{refs['threads']:8.0f}  "
-          f"({refs['threads'] / ceiling:.0%})")
-    print(f"{f'mujoco.rollout, {best_n} matches, open loop':50s}{refs['rollout']:8.0f}  "
-          f"({refs['rollout'] / ceiling:.0%})")
+    print(f"{f'raw mj_step in {cores} threads, {best_n} matches, open loop':50s}"
+          f"{refs['threads']:8.0f}  ({refs['threads'] / ceiling:.0%})")
+    print(f"{f'mujoco.rollout, {best_n} matches, the same open loop':50s}"
+          f"{refs['rollout']:8.0f}  ({refs['rollout'] / ceiling:.0%})")
+    print(f"\nthe same states, alternated step by step ({load()}):")
+    print(f"{best_n} matches: football_env.vector {same['env']:.0f} steps/s, raw mj_step on "
+          f"its states in its {cores} threads {same['raw']:.0f}: {same['share']:.1%}")
+    print(f"one env (PettingZoo): {one_same['env']:.0f} steps/s, raw mj_step on its states "
+          f"{one_same['raw']:.0f}: {one_same['share']:.1%}")
     print(f"{f'AsyncVectorEnv, {cores} processes':50s}{async_rate:8.0f}  "
           f"({async_rate / ours['steps_per_s']:.2f}x one env)")
 

@@ -32,6 +32,11 @@ from football_env.scene import PitchGeometry, Scene, half_size_from_area
 #: 30 ms control step (it would need more than 150 m/s): no per-substep goal check then.
 GOAL_RANGE = 5.0
 
+def finite_or_zero(value: np.ndarray) -> np.ndarray:
+    """``value`` with NaN and infinities replaced by 0 (observations after a blow-up)."""
+    return np.nan_to_num(value, nan=0.0, posinf=0.0, neginf=0.0)
+
+
 #: A spawner places the ball and players for a kick-off: ``spawner(game, rng)``.
 Spawner = Callable[["FootballGame", np.random.Generator], None]
 #: Keys of ``reset(options=...)`` placement (contract 6 of the suite).
@@ -257,6 +262,13 @@ class FootballGame:
     def step(self, actions: np.ndarray) -> StepOutcome:
         """Advances one control step with ``actions`` (n, num_actuators), validated and
         clipped by ``validation.check_action``."""
+        goal, unstable = self.simulate(actions)
+        final = self.goals if self.ends(goal, unstable) else None
+        return self.conclude(goal, unstable, self.rewards.compute(goal, self.last_touch, final))
+
+    def simulate(self, actions: np.ndarray) -> tuple[int, bool]:
+        """The physics of one control step (``step`` without rewards and kick-off): updates
+        touches, the last toucher and the score; returns (goal flag, physics blew up)."""
         s, d = self.scene, self.scene.data
         d.ctrl[s.actuator_ids] = actions
         self.observations.prev_action[:] = actions
@@ -276,19 +288,27 @@ class FootballGame:
             # else the lowest index (dm_control records the first contact it finds).
             if self.last_touch not in touched:
                 self.last_touch = int(touched[0])
-        scorer = self.last_touch if goal else -1
         if goal:
             self.goals[0 if goal > 0 else 1] += 1
+        return goal, unstable
+
+    def ends(self, goal: int, unstable: bool) -> bool:
+        """Whether the step just simulated ends the episode."""
+        return bool((goal and self.terminate_on_goal) or unstable
+                    or self.step_count >= self.max_steps)
+
+    def conclude(self, goal: int, unstable: bool, channels: dict[str, np.ndarray]
+                 ) -> StepOutcome:
+        """The outcome of the step just simulated, given its reward ``channels``
+        (``rewards.compute``); restarts play after a goal that does not end the episode."""
         terminated = bool(goal and self.terminate_on_goal)
         truncated = bool(unstable or self.step_count >= self.max_steps)
-        final = self.goals if terminated or truncated else None
-        channels = self.rewards.compute(goal, self.last_touch, final)
         outcome = StepOutcome(
-            goal=goal, scorer=scorer, channels=channels, touch=self.contacts.touch.copy(),
-            fallen=self.contacts.fallen.copy(), unstable=bool(unstable),
-            terminated=terminated, truncated=truncated,
+            goal=goal, scorer=self.last_touch if goal else -1, channels=channels,
+            touch=self.contacts.touch.copy(), fallen=self.contacts.fallen.copy(),
+            unstable=bool(unstable), terminated=terminated, truncated=truncated,
         )
-        if goal and not outcome.terminated and not outcome.truncated:
+        if goal and not terminated and not truncated:
             self.kick_off()
         self.last_goal = goal
         return outcome
@@ -306,8 +326,7 @@ class FootballGame:
         """All players' observations; after a blow-up, non-finite values become 0."""
         obs = self.observations.build()
         if self.unstable:
-            for value in obs.values():
-                np.nan_to_num(value, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+            obs = {k: finite_or_zero(v) for k, v in obs.items()}
         return obs
 
     def match_state(self) -> dict[str, np.ndarray | float | int]:

@@ -16,6 +16,7 @@ import numpy as np
 from gymnasium import spaces
 
 from football_env import constants
+from football_env.arrays import MatchArrays
 from football_env.scene import Scene
 from football_env.validation import check_choice
 
@@ -56,12 +57,12 @@ def proprioception_keys(scene: Scene) -> tuple[str, ...]:
 
 
 def to_egocentric(delta: np.ndarray, xmat: np.ndarray) -> np.ndarray:
-    """World vectors (n, k, d) into each player's root frame (n, 3, 3), d in {2, 3}.
+    """World vectors (..., k, d) into each player's root frame (..., 3, 3), d in {2, 3}.
 
     dm_control ``Entity.global_vector_to_local_frame``: ``vec @ xmat[:d, :d]``.
     """
     d = delta.shape[-1]
-    return np.einsum("nkd,nde->nke", delta, xmat[:, :d, :d])
+    return np.einsum("...kd,...de->...ke", delta, xmat[..., :d, :d])
 
 
 class ObservationBuilder:
@@ -143,7 +144,6 @@ class ObservationBuilder:
         #: (key, 2-d?, index among the 2-d or the 3-d points) in ``ARENA_KEYS`` order.
         self._arena_slots = [(key, bool(flat), int(np.sum(self._flat_points[:i] == flat)))
                              for i, (key, flat) in enumerate(zip(ARENA_KEYS, self._flat_points))]
-        self._split_cache: tuple | None = None
         self._arena_cache: tuple | None = None
 
     # ------------------------------------------------------------------ spaces
@@ -171,32 +171,47 @@ class ObservationBuilder:
     # ------------------------------------------------------------------- build
     def build(self) -> dict[str, np.ndarray]:
         """All players' observations as {key: (n, ...)} float32 arrays."""
-        s, d = self.scene, self.scene.data
-        xmat = d.xmat[s.root_body].reshape(-1, 3, 3)
-        pos = d.xpos[s.root_body]
+        mids, flats = self.arena_points()
+        batch = self.build_batch(MatchArrays.of([self.scene.data]), self.prev_action[None],
+                                 mids[None], flats[None])
+        return {k: v[0] for k, v in batch.items()}
+
+    def build_batch(self, arrays: MatchArrays, prev_action: np.ndarray,
+                    arena_mids: np.ndarray | None = None,
+                    arena_flats: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Observations of M replicas of this scene at once: {key: (M, n, ...)} float32.
+
+        ``prev_action`` (M, n, A); ``arena_mids`` / ``arena_flats`` (M, n, ...) the matches'
+        ``arena_points()`` (needed with ``include_arena``).
+        """
+        s = self.scene
+        m, n = len(arrays), s.num_players
+        xmat = arrays.xmat[:, s.root_body].reshape(m, n, 3, 3)
+        pos = arrays.xpos[:, s.root_body]
         out: dict[str, np.ndarray] = {
-            "joints_pos": d.qpos[s.joint_qpos],
-            "joints_vel": d.qvel[s.joint_qvel],
+            "joints_pos": arrays.qpos[:, s.joint_qpos],
+            "joints_vel": arrays.qvel[:, s.joint_qvel],
         }
         if s.actuator_act is not None:
-            out["actuator_activation"] = d.act[s.actuator_act]
-        out["body_height"] = pos[:, 2:3]
-        sensordata = d.sensordata
+            out["actuator_activation"] = arrays.act[:, s.actuator_act]
+        out["body_height"] = pos[..., 2:3]
+        sensordata = arrays.sensordata
         for key in self._sensor_keys:
-            out[key] = sensordata[self._sensor_idx[key]]
+            out[key] = sensordata[:, self._sensor_idx[key]]
         if self._appendage_body is not None:
-            delta = d.xpos[self._appendage_body] - pos[:, None, :]
-            out["appendages_pos"] = to_egocentric(delta, xmat).reshape(len(pos), -1)
-        out["world_zaxis"] = xmat[:, 2, :]
-        out["prev_action"] = self.prev_action
+            delta = arrays.xpos[:, self._appendage_body] - pos[:, :, None, :]
+            out["appendages_pos"] = to_egocentric(delta, xmat).reshape(m, n, -1)
+        out["world_zaxis"] = xmat[..., 2, :]
+        out["prev_action"] = prev_action
         if self.include_arena:
-            out.update(self._arena(pos, xmat))
+            out.update(self._arena(arena_mids, arena_flats, pos, xmat))
         for key, idx in self._others_idx.items():
-            out[key] = sensordata[idx]
+            out[key] = sensordata[:, idx]
         return {k: np.asarray(out[k], dtype=np.float32) for k in self.keys}
 
-    def _arena_points(self) -> np.ndarray:
-        """(n, 8, 3) world points of ``ARENA_KEYS`` per player; 2-d points have z = 0."""
+    def arena_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """World points of ``ARENA_KEYS`` per player on the current pitch: the goal mids
+        (n, 2, 3) and the 2-d goal and field corners (n, 6, 2), in ``ARENA_KEYS`` order."""
         p = self.scene.pitch
         if self._arena_cache is not None and self._arena_cache[0] is p:
             return self._arena_cache[1]
@@ -208,25 +223,23 @@ class ObservationBuilder:
         home_view = np.array(home + [(fx, fy, 0)] + away + [(-fx, -fy, 0)], dtype=float)
         away_view = np.concatenate([home_view[4:], home_view[:4]])
         points = np.where(self.scene.player_team[:, None, None] == 0, home_view, away_view)
-        self._arena_cache = (p, points)
-        return points
+        split = (points[:, ~self._flat_points], points[:, self._flat_points, :2])
+        self._arena_cache = (p, split)
+        return split
 
-    def _arena(self, pos: np.ndarray, xmat: np.ndarray) -> dict[str, np.ndarray]:
+    def _arena(self, mid_points: np.ndarray, flat_points: np.ndarray, pos: np.ndarray,
+               xmat: np.ndarray) -> dict[str, np.ndarray]:
         """Goal mids egocentrically in 3-d; corners in 2-d (heading or dm_control frame)."""
-        points = self._arena_points()
-        if self._split_cache is None or self._split_cache[0] is not points:
-            self._split_cache = (points, points[:, ~self._flat_points],
-                                 points[:, self._flat_points, :2])
-        _, mid_points, flat_points = self._split_cache
-        mids = to_egocentric(mid_points - pos[:, None, :], xmat)
-        delta = flat_points - pos[:, None, :2]
+        mids = to_egocentric(mid_points - pos[:, :, None, :], xmat)
+        delta = flat_points - pos[:, :, None, :2]
         if self.arena_frame == "heading":
-            forward = xmat[:, :2, self.scene.forward_axis]
-            forward = forward / (np.sqrt(np.einsum("nd,nd->n", forward, forward))[:, None] + 1e-9)
-            heading = np.empty((len(pos), 2, 2))  # columns: forward, left
-            heading[:, :, 0] = forward
-            heading[:, 0, 1], heading[:, 1, 1] = -forward[:, 1], forward[:, 0]
+            forward = xmat[..., :2, self.scene.forward_axis]
+            norm = np.sqrt(np.einsum("...d,...d->...", forward, forward))[..., None]
+            forward = forward / (norm + 1e-9)
+            heading = np.empty((*forward.shape[:-1], 2, 2))  # columns: forward, left
+            heading[..., :, 0] = forward
+            heading[..., 0, 1], heading[..., 1, 1] = -forward[..., 1], forward[..., 0]
             flat = to_egocentric(delta, heading)
         else:
             flat = to_egocentric(delta, xmat)
-        return {key: (flat if is_flat else mids)[:, k] for key, is_flat, k in self._arena_slots}
+        return {key: (flat if is_flat else mids)[:, :, k] for key, is_flat, k in self._arena_slots}

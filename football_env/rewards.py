@@ -35,6 +35,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from football_env.arrays import MatchArrays
 from football_env.scene import Scene
 
 CHANNELS = (
@@ -93,12 +94,17 @@ def field_grid(half_length: float, half_width: float, grid: int = TERRITORY_GRID
 
 
 def territory(player_xy: np.ndarray, team: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Per-team share (2,) of the ``points`` whose closest player is on that team."""
-    dx = points[:, 0:1] - player_xy[:, 0]
-    dy = points[:, 1:2] - player_xy[:, 1]
-    owner = team[np.argmin(dx * dx + dy * dy, axis=1)]
-    home = np.count_nonzero(owner == 0) / len(owner)
-    return np.array([home, 1.0 - home])
+    """Per-team share (..., 2) of the ``points`` (..., G, 2) whose closest player
+    (player_xy (..., n, 2)) is on that team."""
+    dx = points[..., :, 0:1] - player_xy[..., None, :, 0]
+    dy = points[..., :, 1:2] - player_xy[..., None, :, 1]
+    owner = team[np.argmin(dx * dx + dy * dy, axis=-1)]
+    home = np.count_nonzero(owner == 0, axis=-1) / owner.shape[-1]
+    return np.stack([home, 1.0 - home], axis=-1)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...d,...d->...", a, b)
 
 
 class RewardChannels:
@@ -112,11 +118,12 @@ class RewardChannels:
         self._teammate = self._same_team & ~np.eye(n, dtype=bool)
         self._team_sign = np.where(team == 0, 1, -1)
         self._has_teammate = self._teammate.any(axis=1)
-        self._mates = [np.flatnonzero(row) for row in self._teammate]
         self._index = np.arange(n)
         self._pitch_cache: tuple | None = None  # (pitch, field grid, opponent goal per player)
 
-    def _pitch_geometry(self) -> tuple[np.ndarray, np.ndarray]:
+    def geometry(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current pitch's territory grid (G, 2) and each player's target (opponent)
+        goal centre (n, 3)."""
         s = self.scene
         if self._pitch_cache is None or self._pitch_cache[0] is not s.pitch:
             grid = field_grid(s.pitch.field_half_length, s.pitch.field_half_width)
@@ -132,38 +139,53 @@ class RewardChannels:
           last_touch: index of the player who last touched the ball, or -1.
           final_score: (home, away) goals when this step ends the episode, else None.
         """
-        s, d = self.scene, self.scene.data
+        grid, target_goal = self.geometry()
+        final = final_score is not None
+        batch = self.compute_batch(
+            MatchArrays.of([self.scene.data]), np.array([goal]), np.array([last_touch]),
+            np.array([final]), np.asarray(final_score if final else (0, 0))[None],
+            grid[None], target_goal[None])
+        return {k: v[0] for k, v in batch.items()}
+
+    def compute_batch(self, arrays: MatchArrays, goal: np.ndarray, last_touch: np.ndarray,
+                      final: np.ndarray, score: np.ndarray, grid: np.ndarray,
+                      target_goal: np.ndarray) -> dict[str, np.ndarray]:
+        """``compute`` for M replicas of this scene at once: {name: (M, n)}.
+
+        ``goal``, ``last_touch``, ``final`` (the step ends the episode) (M,); ``score``
+        (M, 2) (read where final); ``grid`` (M, G, 2) and ``target_goal`` (M, n, 3): the
+        matches' ``geometry()``.
+        """
+        s = self.scene
         team = s.player_team
-        grid, target_goal = self._pitch_geometry()
-        ball = s.ball_pos()
-        ball_vel = s.ball_vel()
-        pos = d.xpos[s.root_body]
-        vel = d.cvel[s.root_body, 3:]
-        signed = goal * self._team_sign
-        to_ball = velocity_to_target(pos[:, :2], vel[:, :2], ball[None, :2])
-        offset = ball[None] - pos
-        dist = np.einsum("nd,nd->n", offset, offset)
-        team_dist = np.where(self._same_team, dist[None, :], np.inf)
-        closest = np.argmin(team_dist, axis=1) == self._index
-        ball_to_goal = _unit(target_goal - ball[None]) @ ball_vel
-        share = territory(pos[:, :2], team, grid)
-        after_kick = np.zeros(len(team))
-        if last_touch >= 0 and self._has_teammate[last_touch]:
-            mates = self._mates[last_touch]
-            nearest = mates[np.argmin(_norm(pos[mates] - ball[None])[:, 0])]
-            after_kick[last_touch] = float(np.dot(_unit(pos[nearest] - ball), ball_vel))
+        ball = arrays.geom_xpos[:, s.ball_geom]
+        ball_vel = arrays.sensordata[:, s.ball_vel_sensor]
+        pos = arrays.xpos[:, s.root_body]
+        vel = arrays.cvel[:, s.root_body, 3:]
+        signed = goal[:, None] * self._team_sign
+        to_ball = velocity_to_target(pos[..., :2], vel[..., :2], ball[:, None, :2])
+        offset = ball[:, None] - pos
+        dist = _dot(offset, offset)
+        team_dist = np.where(self._same_team, dist[:, None, :], np.inf)
+        closest = np.argmin(team_dist, axis=-1) == self._index
+        ball_to_goal = _dot(_unit(target_goal - ball[:, None]), ball_vel[:, None])
+        share = territory(pos[..., :2], team, grid)
+        after_kick = np.zeros(signed.shape)
+        kicked = np.flatnonzero((last_touch >= 0) & self._has_teammate[last_touch])
+        if kicked.size:  # the ball towards the last toucher's nearest teammate
+            kicker = last_touch[kicked]
+            mate_dist = np.where(self._teammate[kicker],
+                                 _norm(pos[kicked] - ball[kicked, None])[..., 0], np.inf)
+            nearest = pos[kicked, np.argmin(mate_dist, axis=-1)]
+            after_kick[kicked, kicker] = _dot(_unit(nearest - ball[kicked]), ball_vel[kicked])
+        result = np.sign(score[:, 0] - score[:, 1]).astype(float)[:, None] * self._team_sign
         return {
             "scoring": (signed > 0).astype(float),
             "conceding": np.where(signed < 0, -1.0, 0.0),
             "closest_velocity_to_ball": np.where(closest, to_ball, 0.0),
             "velocity_ball_to_goal": ball_to_goal,
             "velocity_player_to_ball": to_ball,
-            "territory": share[team],
+            "territory": share[:, team],
             "vel_ball_to_teammate_after_kick": after_kick,
-            "match_result": (self.match_result(final_score) if final_score is not None
-                             else np.zeros(len(team))),
+            "match_result": np.where(final[:, None], result, 0.0),
         }
-
-    def match_result(self, score: np.ndarray) -> np.ndarray:
-        """(n,) +1 / -1 / 0: each player's team wins / loses / draws on ``score`` (home, away)."""
-        return float(np.sign(score[0] - score[1])) * self._team_sign.astype(float)

@@ -63,7 +63,8 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from football_env.game import FootballGame, check_placement
+from football_env.arrays import MatchArrays
+from football_env.game import FootballGame, check_placement, finite_or_zero
 from football_env.parallel_env import FootballParallelEnv, agent_names
 from football_env.rewards import CHANNELS, channel_key
 from football_env.scenarios import with_scenario
@@ -184,6 +185,7 @@ class MatchBatch:
         self.games: list[FootballGame] = replicate(
             template, n, self.runner.chunks, lambda g, share: g.replica(share))
         scene = template.scene
+        self._builder, self._rewards = template.observations, template.rewards
         self.team_size = template.team_size
         self.num_players = p = scene.num_players
         self.num_actuators = scene.num_actuators
@@ -227,17 +229,32 @@ class MatchBatch:
         self.runner.run(self._work)
 
     def _work(self, chunk: np.ndarray) -> None:
+        """One step of a thread's matches: resets and physics match by match, then the
+        rewards and the observations of the chunk's matches in one batched pass each, from
+        one gathering of their arrays (``MatchArrays``; gathered again only for the
+        matches a goal has sent back to kick-off since)."""
+        stepped, results = [], []
         for j in chunk:
             game = self.games[j]
             if self._reset[j]:
                 game.reset(self.rngs[j], self._placement)
                 self._record_reset(j)
             elif self._step[j]:
-                self._record_step(j, game)
-            else:
-                continue
-            for key, value in game.observe().items():
-                self.obs[key][j] = value
+                stepped.append(j)
+                results.append(game.simulate(self._actions[j]))
+        observed = chunk[self._reset[chunk] | self._step[chunk]]
+        if not observed.size:
+            return
+        arrays = MatchArrays.of([self.games[j].scene.data for j in observed])
+        fresh = []
+        if stepped:
+            rows = np.searchsorted(observed, stepped)
+            kicked = self._conclude(np.asarray(stepped), results, arrays.take(rows))
+            fresh = [j for j, k in zip(stepped, kicked) if k]
+        if fresh and len(observed) > 1:
+            arrays.update(np.searchsorted(observed, fresh),
+                          MatchArrays.of([self.games[j].scene.data for j in fresh]))
+        self._observe(observed, arrays)
 
     def _record_reset(self, j: int) -> None:
         self.channels[j] = 0.0
@@ -246,15 +263,43 @@ class MatchBatch:
         self.unstable[j] = self.terminated[j] = self.truncated[j] = False
         self.score[j] = 0
 
-    def _record_step(self, j: int, game: FootballGame) -> None:
-        o = game.step(self._actions[j])
-        self.channels[j] = [o.channels[c] for c in INFO_CHANNELS]
-        self.goal[j], self.scorer[j] = o.goal, o.scorer
-        self.possessor[j] = o.scorer if o.goal else game.last_touch
-        self.touch[j], self.fallen[j] = o.touch, o.fallen
-        self.unstable[j], self.terminated[j], self.truncated[j] = (
-            o.unstable, o.terminated, o.truncated)
-        self.score[j] = game.goals
+    def _conclude(self, stepped: np.ndarray, results: list[tuple[int, bool]],
+                  arrays: MatchArrays) -> list[bool]:
+        """Rewards of the matches just simulated (``FootballGame.simulate``) from their
+        ``arrays``, then their outcomes (``FootballGame.conclude``); whether each kicked
+        off again (after a goal)."""
+        games = [self.games[j] for j in stepped]
+        geometry = [g.rewards.geometry() for g in games]
+        goal = np.array([r[0] for r in results])
+        ends = np.array([g.ends(*r) for g, r in zip(games, results)])
+        channels = self._rewards.compute_batch(
+            arrays, goal, np.array([g.last_touch for g in games]), ends,
+            np.stack([g.goals for g in games]), np.stack([x[0] for x in geometry]),
+            np.stack([x[1] for x in geometry]))
+        self.channels[stepped] = np.stack([channels[c] for c in INFO_CHANNELS], axis=1)
+        for i, (j, game, (goal_j, unstable_j)) in enumerate(zip(stepped, games, results)):
+            o = game.conclude(goal_j, unstable_j, {c: v[i] for c, v in channels.items()})
+            self.goal[j], self.scorer[j] = o.goal, o.scorer
+            self.possessor[j] = o.scorer if o.goal else game.last_touch
+            self.touch[j], self.fallen[j] = o.touch, o.fallen
+            self.unstable[j], self.terminated[j], self.truncated[j] = (
+                o.unstable, o.terminated, o.truncated)
+            self.score[j] = game.goals
+        return list(goal.astype(bool) & ~ends)
+
+    def _observe(self, rows: np.ndarray, arrays: MatchArrays) -> None:
+        """Observations of matches ``rows`` (their current ``arrays``) in one batched pass
+        (``FootballGame.observe``)."""
+        games = [self.games[j] for j in rows]
+        arena = [g.observations.arena_points() for g in games]
+        obs = self._builder.build_batch(
+            arrays, np.stack([g.observations.prev_action for g in games]),
+            np.stack([a[0] for a in arena]), np.stack([a[1] for a in arena]))
+        unstable = np.array([g.unstable for g in games])
+        for key, value in obs.items():
+            if unstable.any():
+                value[unstable] = finite_or_zero(value[unstable])
+            self.obs[key][rows] = value
 
     # ------------------------------------------------------------ batched views
     def team(self) -> np.ndarray:
