@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="training match length in seconds (paper: 45)")
     p.add_argument("--eval-seconds", type=float, default=None,
                    help="evaluation match length in seconds (paper: 90)")
+    p.add_argument("--past-opponents", type=float, default=None,
+                   help="share of training matches against frozen earlier agents "
+                        "(fictitious self-play; not in the paper: default 0)")
     p.add_argument("--evaluators", nargs="*", default=None,
                    help="evaluator names or snapshot files (default: random + scripted bots)")
     p.add_argument("--decoder", default=None,
@@ -72,6 +75,7 @@ def config_from_args(args: argparse.Namespace) -> Any:
         "eval_matches": args.eval_matches, "eval_every_steps": args.eval_every,
         "matches_per_worker": args.matches_per_worker,
         "train_time_limit": args.train_seconds, "eval_time_limit": args.eval_seconds,
+        "past_opponents": args.past_opponents,
         "evaluators": tuple(args.evaluators) if args.evaluators is not None else None,
         "decoder": args.decoder, "priors": tuple(args.priors) if args.priors else None,
         "regularise_to": args.regularise_to, "generation": args.generation, "seed": args.seed,

@@ -60,6 +60,14 @@ class Stage3Config:
     evaluators: tuple[str, ...] = ()  # empty: every built-in evaluator for the walker
     snapshot_every_evals: int = 2  # freeze the top agent into the pool every k rounds (0: never)
     max_snapshots: int = 4
+    # Share of training matches whose away team is a frozen earlier agent instead of a
+    # population member (fictitious self-play, as AlphaStar's league and OpenAI Five's past
+    # selves; not in the paper, whose matchmaking stays within the population: 0 there).
+    # The top agent is frozen at every evaluation round, the first before any training;
+    # these opponents only train the home side and stay out of the payoff matrix and of
+    # the evaluator pool.
+    past_opponents: float = 0.0
+    max_past_opponents: int = 16  # the most recent are kept
 
     # --- League bookkeeping.
     payoff_decay: float = 0.99  # per recorded match
@@ -90,6 +98,9 @@ class Stage3Config:
                              f"{self.matches_per_worker!r}")
         if self.ablation not in ABLATIONS:
             raise ValueError(f"unknown ablation {self.ablation!r}; choose from {list(ABLATIONS)}")
+        if not 0.0 <= self.past_opponents <= 1.0:
+            raise ValueError(f"past_opponents is a share of the training matches, in [0, 1]; "
+                             f"got {self.past_opponents!r}")
         if self.population < 2:
             raise ValueError("PBT needs a population of at least 2 agents")
         if self.walker not in ("boxhead", "humanoid"):

@@ -184,10 +184,12 @@ class Stage3Run:
         self.counters = {"env_steps": 0, "matches": 0, "rounds": 0, "steps_since_evolution": 0,
                          "evaluations": 0, "last_eval_steps": -1, "elapsed_s": 0.0,
                          "checkpoints": 0, "workers_replaced": 0, "learners_replaced": 0,
-                         "snapshots": 0}
+                         "snapshots": 0, "past_frozen": 0}
         self.logs: dict[str, list[dict[str, Any]]] = {
             "elo": [], "fitness": [], "evolution": [], "metrics": []}
         self.agent_files: list[str] = []
+        self.past: list[str] = []  # frozen earlier agents (workdir-relative policy files)
+        self._past_specs: list[dict[str, Any]] = []  # their policy specs, in that order
         self.on_round: Callable[[Stage3Run], None] | None = None  # test / monitoring hook
         self._start = time.monotonic()  # run() restarts the clock
         if resume and league_path.exists():
@@ -301,14 +303,28 @@ class Stage3Run:
         name = top_k(self.elo.ratings, self.names, 1)[0][0]
         return self._freeze(name, "best_agent.safetensors")
 
+    def _pairs(self, n: int) -> list[tuple[int, int]]:
+        """``n`` training pairs (home, away): agents uniformly with replacement (Sec. 4.1);
+        with ``past_opponents``, that share of the away teams are frozen earlier agents,
+        numbered ``population + i`` for ``self.past[i]``."""
+        cfg = self.config
+        pairs = [sample_pair(cfg.population, self.rng) for _ in range(n)]
+        if cfg.past_opponents > 0 and self.past:
+            past = self.rng.random(n) < cfg.past_opponents
+            pairs = [(i, cfg.population + int(self.rng.integers(len(self.past))) if p else j)
+                     for (i, j), p in zip(pairs, past)]
+        return pairs
+
     def play_round(self) -> None:
         c, cfg = self.counters, self.config
         t0 = time.monotonic()
         per_worker = cfg.matches_per_worker
-        pairs = [sample_pair(cfg.population, self.rng)
-                 for _ in range(len(self.workers) * per_worker)]
-        involved = sorted({k for pair in pairs for k in pair})
+        pairs = self._pairs(len(self.workers) * per_worker)
+        players = sorted({k for pair in pairs for k in pair})
+        involved = [k for k in players if k < cfg.population]
         specs = dict(zip(involved, self._map_agents([(k, "policy_spec", ()) for k in involved])))
+        specs.update({k: self._past_specs[k - cfg.population] for k in players
+                      if k >= cfg.population})
         seeds = [cfg.seed * 1_000_003 + c["matches"] + m for m in range(len(pairs))]
         calls = []
         for w in range(len(self.workers)):
@@ -322,10 +338,12 @@ class Stage3Run:
         round_steps = 0
         channel_returns: list[list[float]] = []
         for (i, j), rep in zip(pairs, reports):
-            self.payoff.record(i, j, rep.result)
+            if j < cfg.population:
+                self.payoff.record(i, j, rep.result)
             for side, k in enumerate((i, j)):
-                self._call(k, "add_experience", rep.sequences[side], rep.env_steps[side])
-                channel_returns.append(rep.channel_returns[side])
+                if k < cfg.population:
+                    self._call(k, "add_experience", rep.sequences[side], rep.env_steps[side])
+                    channel_returns.append(rep.channel_returns[side])
             round_steps += sum(rep.env_steps)
             c["matches"] += 1
         c["env_steps"] += round_steps
@@ -418,6 +436,8 @@ class Stage3Run:
                                c["env_steps"])
         if cfg.snapshot_every_evals and c["evaluations"] % cfg.snapshot_every_evals == 0:
             self._snapshot(best[0][0])
+        if cfg.past_opponents > 0:
+            self._freeze_past(best[0][0])
 
     def _freeze(self, name: str, rel: str) -> Path:
         """Exports agent ``name``'s current policy to ``workdir / rel``."""
@@ -447,6 +467,29 @@ class Stage3Run:
         snapshots = [n for n in self.pool if n.startswith("snapshot_")]
         for old in snapshots[:-self.config.max_snapshots]:
             del self.pool[old]
+
+    def _freeze_past(self, name: str) -> None:
+        """Freezes agent ``name`` as a past training opponent (``past_opponents``), keeping
+        the newest ``max_past_opponents``; its file lets a resumed run have it back."""
+        k = self.counters["past_frozen"]
+        rel = f"past/past_{k}.safetensors"
+        self._freeze(name, rel)
+        self.past.append(rel)
+        self._past_specs.append(self._call(self.names.index(name), "policy_spec"))
+        self.counters["past_frozen"] = k + 1
+        keep = self.config.max_past_opponents
+        self.past, self._past_specs = self.past[-keep:], self._past_specs[-keep:]
+
+    def _load_past(self, rel: str) -> dict[str, Any]:
+        """A past opponent's policy spec from its file."""
+        from safetensors.torch import load_file
+
+        from baselines.policy import policy_paths
+
+        weights, meta_path = policy_paths(self.workdir / rel)
+        meta = json.loads(meta_path.read_text())
+        return {"config": MPOConfig.from_dict(meta["mpo_config"]).to_dict(),
+                "weights": load_file(str(weights))}
 
     # ------------------------------------------------------------------ files
     def checkpoint(self, plots: bool = False) -> None:
@@ -482,6 +525,7 @@ class Stage3Run:
             "rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state().tolist(),
             "agent_files": self.agent_files,
+            "past": self.past,
             "logs": self.logs,
         }
 
@@ -494,6 +538,8 @@ class Stage3Run:
         self.rng.bit_generator.state = state["rng"]
         torch.set_rng_state(torch.tensor(state["torch_rng"], dtype=torch.uint8))
         self.agent_files = list(state["agent_files"])
+        self.past = list(state.get("past", []))
+        self._past_specs = [self._load_past(rel) for rel in self.past]
         self.logs = {k: list(v) for k, v in state["logs"].items()}
         self._map_agents([(k, "load", (str(self.workdir / "agents" / f),))
                           for k, f in enumerate(self.agent_files)])

@@ -88,6 +88,34 @@ def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     assert matches == list(range(1, len(matches) + 1))  # no gap, no duplicate
 
 
+def test_past_opponents_train_only_the_home_side_and_come_back_on_resume(tmp_path):
+    """With ``past_opponents=1`` every training match after the first Elo round is against a
+    frozen earlier agent: no payoff is recorded, only the home agent gets experience, and a
+    resumed run has the same past opponents."""
+    torch.set_num_threads(1)
+    cfg = _config(past_opponents=1.0, max_env_steps=100, matches_per_worker=2)
+    run = Stage3Run(cfg, tmp_path, show_progress=False)
+    run.run()
+    rounds = run.counters["evaluations"]  # the top agent frozen at every Elo round
+    assert rounds >= 2 and run.past == [f"past/past_{k}.safetensors" for k in range(rounds)]
+    assert (tmp_path / "past" / "past_0.json").exists()
+    assert run.payoff.matches == 0  # past opponents stay out of the payoff matrix
+    played = run.counters["env_steps"]
+    learnt = sum(a.env_steps for a in run.agents)
+    assert learnt == played // 2 > 0  # the away (past) side's steps trained nobody
+    pairs = run._pairs(64)
+    assert all(i < cfg.population <= j < cfg.population + len(run.past) for i, j in pairs)
+    weights = run._past_specs[1]["weights"]
+    run.close()
+    resumed = Stage3Run(cfg, tmp_path, resume=True, show_progress=False)
+    assert resumed.past == run.past
+    for key, value in resumed._past_specs[1]["weights"].items():
+        assert torch.equal(value, weights[key]), key
+    resumed.close()
+    with pytest.raises(ValueError, match="past_opponents"):
+        tiny(past_opponents=1.5)
+
+
 def test_second_generation_regularises_toward_a_first_generation_snapshot(finished_run,
                                                                           tmp_path):
     workdir, _ = finished_run
