@@ -12,7 +12,8 @@
    close to ball, speed; the paper's direction: trained agents hold the ball more and move it
    toward the goal faster than random).
 
-    python benchmarks/league_boxhead.py --workdir runs/league_boxhead --minutes 90
+    python benchmarks/league_boxhead.py --workdir runs/league_boxhead --minutes 90 \
+        [--train-seconds 45 --past-opponents 0.5]
     python benchmarks/league_boxhead.py --workdir runs/league_boxhead --no-train --matches 64
 
 Writes ``WORKDIR/benchmark.json``; ``--jobs 2`` plays the four series in two processes.
@@ -82,6 +83,16 @@ def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 
             "seconds": seconds}
 
 
+def training_flags(train_seconds: float | None, past_opponents: float | None) -> list[str]:
+    """The stage3 flags of the run's settings beyond the preset's."""
+    flags = []
+    if train_seconds is not None:
+        flags += ["--train-seconds", f"{train_seconds:g}"]
+    if past_opponents is not None:
+        flags += ["--past-opponents", f"{past_opponents:g}"]
+    return flags
+
+
 def ship(workdir: Path, report: dict[str, Any], command: str) -> Path:
     """Copies ``workdir``'s best agent into ``football_env/data`` with its provenance."""
     import football_env
@@ -109,13 +120,18 @@ def main() -> None:
     p.add_argument("--matches", type=int, default=64)
     p.add_argument("--seconds", type=float, default=90.0, help="match length (paper: 90 s)")
     p.add_argument("--jobs", type=int, default=1, help="processes playing the series")
+    p.add_argument("--train-seconds", type=float, default=None,
+                   help="training match length (stage3 --train-seconds; default the preset's)")
+    p.add_argument("--past-opponents", type=float, default=None,
+                   help="stage3 --past-opponents (share of matches against frozen past agents)")
     p.add_argument("--ship", action="store_true",
                    help="copy the top agent into football_env/data (league_boxhead)")
     args = p.parse_args()
     if not args.no_train:
         cmd = [sys.executable, "-m", "baselines.stage3", "--walker", "boxhead",
                "--population", "4", "--minutes", str(args.minutes), "--workdir",
-               str(args.workdir), "--no-progress"]
+               str(args.workdir), "--no-progress", *training_flags(args.train_seconds,
+                                                                   args.past_opponents)]
         if (args.workdir / "league.json").exists():
             cmd.append("--resume")
         subprocess.run(cmd, check=True)
@@ -132,8 +148,12 @@ def main() -> None:
             print(key, json.dumps(report[key]), flush=True)
     (args.workdir / "benchmark.json").write_text(json.dumps(report, indent=1))
     if args.ship:
-        command = ("python -m baselines.stage3 --walker boxhead --population 4 --minutes "
-                   f"{report['summary']['elapsed_s'] / 60:.0f} --workdir {args.workdir}")
+        saved = json.loads((args.workdir / "config.json").read_text())
+        command = " ".join(["python -m baselines.stage3 --walker boxhead --population 4 "
+                            f"--minutes {report['summary']['elapsed_s'] / 60:.0f} "
+                            f"--workdir {args.workdir}",
+                            *training_flags(saved["train_time_limit"],
+                                            saved.get("past_opponents") or None)])
         print("shipped", ship(args.workdir, report, command))
 
 

@@ -61,7 +61,7 @@ from football_env import constants, validation
 from football_env.game import PLACEMENT_KEYS, FootballGame, uniform_spawn
 from football_env.render import MatchRenderer
 from football_env.rewards import CHANNEL_KEYS, CHANNELS
-from football_env.validation import check_action
+from football_env.validation import check_action, check_actions
 
 #: ``FootballGame`` goal flag (+1 home scored, -1 away, 0 none) -> info ``goal_team``.
 _GOAL_TEAM = {0: -1, 1: 0, -1: 1}
@@ -225,7 +225,7 @@ class FootballParallelEnv(ParallelEnv):
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"missing actions for agents {missing}")
-        joint = np.stack([check_action(a, actions[a], self._num_actuators) for a in self.agents])
+        joint = self._joint_action([actions[a] for a in self.agents])
         outcome = self.game.step(joint)
         channels = outcome.channels
         game_reward = (channels["scoring"] + channels["conceding"]).tolist()
@@ -255,6 +255,18 @@ class FootballParallelEnv(ParallelEnv):
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terminations, truncations, infos
+
+    def _joint_action(self, values: list[Any]) -> np.ndarray:
+        """The agents' actions as one checked (n, A) array: NumPy arrays are checked
+        together; anything else, or a batch that fails, agent by agent, so that the error
+        names the agent (``validation.check_action``)."""
+        if all(type(v) is np.ndarray for v in values):
+            try:
+                return check_actions(np.stack(values), (len(values), self._num_actuators))
+            except ValueError:
+                pass
+        return np.stack([check_action(a, v, self._num_actuators)
+                         for a, v in zip(self.agents, values)])
 
     def _observations(self) -> dict[str, Any]:
         batch = self.game.observe()
