@@ -106,6 +106,11 @@ class StepOutcome:
     terminated: bool
     truncated: bool
 
+    @property
+    def restarts_play(self) -> bool:
+        """A goal that did not end the episode: play restarts from a kick-off."""
+        return bool(self.goal) and not (self.terminated or self.truncated)
+
 
 class FootballGame:
     """One football match simulation.
@@ -292,23 +297,26 @@ class FootballGame:
             self.goals[0 if goal > 0 else 1] += 1
         return goal, unstable
 
+    def _end_flags(self, goal: int, unstable: bool) -> tuple[bool, bool]:
+        """(terminated, truncated) of the step just simulated."""
+        return (bool(goal and self.terminate_on_goal),
+                bool(unstable or self.step_count >= self.max_steps))
+
     def ends(self, goal: int, unstable: bool) -> bool:
         """Whether the step just simulated ends the episode."""
-        return bool((goal and self.terminate_on_goal) or unstable
-                    or self.step_count >= self.max_steps)
+        return any(self._end_flags(goal, unstable))
 
     def conclude(self, goal: int, unstable: bool, channels: dict[str, np.ndarray]
                  ) -> StepOutcome:
         """The outcome of the step just simulated, given its reward ``channels``
         (``rewards.compute``); restarts play after a goal that does not end the episode."""
-        terminated = bool(goal and self.terminate_on_goal)
-        truncated = bool(unstable or self.step_count >= self.max_steps)
+        terminated, truncated = self._end_flags(goal, unstable)
         outcome = StepOutcome(
             goal=goal, scorer=self.last_touch if goal else -1, channels=channels,
             touch=self.contacts.touch.copy(), fallen=self.contacts.fallen.copy(),
             unstable=bool(unstable), terminated=terminated, truncated=truncated,
         )
-        if goal and not terminated and not truncated:
+        if outcome.restarts_play:
             self.kick_off()
         self.last_goal = goal
         return outcome

@@ -271,21 +271,23 @@ class MatchBatch:
         games = [self.games[j] for j in stepped]
         geometry = [g.rewards.geometry() for g in games]
         goal = np.array([r[0] for r in results])
-        ends = np.array([g.ends(*r) for g, r in zip(games, results)])
         channels = self._rewards.compute_batch(
-            arrays, goal, np.array([g.last_touch for g in games]), ends,
+            arrays, goal, np.array([g.last_touch for g in games]),
+            np.array([g.ends(*r) for g, r in zip(games, results)]),
             np.stack([g.goals for g in games]), np.stack([x[0] for x in geometry]),
             np.stack([x[1] for x in geometry]))
         self.channels[stepped] = np.stack([channels[c] for c in INFO_CHANNELS], axis=1)
+        restarted = []
         for i, (j, game, (goal_j, unstable_j)) in enumerate(zip(stepped, games, results)):
             o = game.conclude(goal_j, unstable_j, {c: v[i] for c, v in channels.items()})
+            restarted.append(o.restarts_play)
             self.goal[j], self.scorer[j] = o.goal, o.scorer
             self.possessor[j] = o.scorer if o.goal else game.last_touch
             self.touch[j], self.fallen[j] = o.touch, o.fallen
             self.unstable[j], self.terminated[j], self.truncated[j] = (
                 o.unstable, o.terminated, o.truncated)
             self.score[j] = game.goals
-        return list(goal.astype(bool) & ~ends)
+        return restarted
 
     def _observe(self, rows: np.ndarray, arrays: MatchArrays) -> None:
         """Observations of matches ``rows`` (their current ``arrays``) in one batched pass
