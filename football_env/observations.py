@@ -12,6 +12,8 @@ index per group. Every key is documented in ``docs/observations.md``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from gymnasium import spaces
 
@@ -171,18 +173,17 @@ class ObservationBuilder:
     # ------------------------------------------------------------------- build
     def build(self) -> dict[str, np.ndarray]:
         """All players' observations as {key: (n, ...)} float32 arrays."""
-        mids, flats = self.arena_points()
         batch = self.build_batch(MatchArrays.of([self.scene.data]), self.prev_action[None],
-                                 mids[None], flats[None])
+                                 [self.arena_points()])
         return {k: v[0] for k, v in batch.items()}
 
     def build_batch(self, arrays: MatchArrays, prev_action: np.ndarray,
-                    arena_mids: np.ndarray | None = None,
-                    arena_flats: np.ndarray | None = None) -> dict[str, np.ndarray]:
+                    arena: Sequence[tuple[np.ndarray, np.ndarray]] = ()
+                    ) -> dict[str, np.ndarray]:
         """Observations of M replicas of this scene at once: {key: (M, n, ...)} float32.
 
-        ``prev_action`` (M, n, A); ``arena_mids`` / ``arena_flats`` (M, n, ...) the matches'
-        ``arena_points()`` (needed with ``include_arena``).
+        ``prev_action`` (M, n, A); ``arena``: each match's ``arena_points()`` (needed with
+        ``include_arena``).
         """
         s = self.scene
         m, n = len(arrays), s.num_players
@@ -204,7 +205,8 @@ class ObservationBuilder:
         out["world_zaxis"] = xmat[..., 2, :]
         out["prev_action"] = prev_action
         if self.include_arena:
-            out.update(self._arena(arena_mids, arena_flats, pos, xmat))
+            out.update(self._arena(np.stack([a[0] for a in arena]),
+                                   np.stack([a[1] for a in arena]), pos, xmat))
         for key, idx in self._others_idx.items():
             out[key] = sensordata[:, idx]
         return {k: np.asarray(out[k], dtype=np.float32) for k in self.keys}

@@ -31,7 +31,7 @@ Definitions follow dm_control's soccer statistics observables where they exist
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -139,24 +139,25 @@ class RewardChannels:
           last_touch: index of the player who last touched the ball, or -1.
           final_score: (home, away) goals when this step ends the episode, else None.
         """
-        grid, target_goal = self.geometry()
         final = final_score is not None
         batch = self.compute_batch(
             MatchArrays.of([self.scene.data]), np.array([goal]), np.array([last_touch]),
             np.array([final]), np.asarray(final_score if final else (0, 0))[None],
-            grid[None], target_goal[None])
+            [self.geometry()])
         return {k: v[0] for k, v in batch.items()}
 
     def compute_batch(self, arrays: MatchArrays, goal: np.ndarray, last_touch: np.ndarray,
-                      final: np.ndarray, score: np.ndarray, grid: np.ndarray,
-                      target_goal: np.ndarray) -> dict[str, np.ndarray]:
+                      final: np.ndarray, score: np.ndarray,
+                      geometry: Sequence[tuple[np.ndarray, np.ndarray]]
+                      ) -> dict[str, np.ndarray]:
         """``compute`` for M replicas of this scene at once: {name: (M, n)}.
 
         ``goal``, ``last_touch``, ``final`` (the step ends the episode) (M,); ``score``
-        (M, 2) (read where final); ``grid`` (M, G, 2) and ``target_goal`` (M, n, 3): the
-        matches' ``geometry()``.
+        (M, 2) (read where final); ``geometry``: each match's ``geometry()``.
         """
         s = self.scene
+        grid = np.stack([g[0] for g in geometry])
+        target_goal = np.stack([g[1] for g in geometry])
         team = s.player_team
         ball = arrays.geom_xpos[:, s.ball_geom]
         ball_vel = arrays.sensordata[:, s.ball_vel_sensor]

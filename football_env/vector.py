@@ -269,13 +269,10 @@ class MatchBatch:
         ``arrays``, then their outcomes (``FootballGame.conclude``); whether each kicked
         off again (after a goal)."""
         games = [self.games[j] for j in stepped]
-        geometry = [g.rewards.geometry() for g in games]
-        goal = np.array([r[0] for r in results])
         channels = self._rewards.compute_batch(
-            arrays, goal, np.array([g.last_touch for g in games]),
+            arrays, np.array([r[0] for r in results]), np.array([g.last_touch for g in games]),
             np.array([g.ends(*r) for g, r in zip(games, results)]),
-            np.stack([g.goals for g in games]), np.stack([x[0] for x in geometry]),
-            np.stack([x[1] for x in geometry]))
+            np.stack([g.goals for g in games]), [g.rewards.geometry() for g in games])
         self.channels[stepped] = np.stack([channels[c] for c in INFO_CHANNELS], axis=1)
         restarted = []
         for i, (j, game, (goal_j, unstable_j)) in enumerate(zip(stepped, games, results)):
@@ -293,10 +290,9 @@ class MatchBatch:
         """Observations of matches ``rows`` (their current ``arrays``) in one batched pass
         (``FootballGame.observe``)."""
         games = [self.games[j] for j in rows]
-        arena = [g.observations.arena_points() for g in games]
         obs = self._builder.build_batch(
             arrays, np.stack([g.observations.prev_action for g in games]),
-            np.stack([a[0] for a in arena]), np.stack([a[1] for a in arena]))
+            [g.observations.arena_points() for g in games])
         unstable = np.array([g.unstable for g in games])
         for key, value in obs.items():
             if unstable.any():

@@ -109,10 +109,12 @@ def read_safetensors(path: str | Path, key: str, file_format: str,
 class NPMPDecoder:
     """The frozen decoder MLP (ELU hidden layers, tanh output) in NumPy, batched.
 
-    Each layer's product accumulates in float64 and is rounded to float32, so a row decodes
-    to the same float32 controls whatever the batch around it (BLAS kernels sum in an
-    order that depends on the batch size; float32 sums would differ in the last bit, which
-    the physics amplifies): a vector env's batched decode reproduces the single env's.
+    Each layer's product accumulates in float64 and is rounded to float32. BLAS kernels sum
+    in an order that depends on the batch size: float32 sums would differ in the last bit
+    between batches (and the physics amplifies that), float64 sums differ far below float32's
+    resolution, so a row decodes to the same float32 controls in any batch unless a sum falls
+    within ~1e-16 of a float32 rounding boundary: a vector env's batched decode reproduces
+    the single env's in practice (``tests/league/test_batch.py``).
     """
 
     def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], proprio_mean: np.ndarray,

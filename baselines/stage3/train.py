@@ -477,7 +477,12 @@ class Stage3Run:
         self.past.append(rel)
         self._past_specs.append(self._call(self.names.index(name), "policy_spec"))
         self.counters["past_frozen"] = k + 1
+        from baselines.policy import policy_paths
+
         keep = self.config.max_past_opponents
+        for old in self.past[:-keep]:  # the file goes with the opponent
+            for path in policy_paths(self.workdir / old):
+                path.unlink(missing_ok=True)
         self.past, self._past_specs = self.past[-keep:], self._past_specs[-keep:]
 
     def _load_past(self, rel: str) -> dict[str, Any]:

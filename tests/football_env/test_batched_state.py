@@ -28,10 +28,9 @@ def games(request):
 
 def test_observations_of_several_matches_equal_each_match_alone(games):
     builder = games[0].observations
-    arena = [g.observations.arena_points() for g in games]
     batch = builder.build_batch(MatchArrays.of([g.scene.data for g in games]),
                                 np.stack([g.observations.prev_action for g in games]),
-                                np.stack([a[0] for a in arena]), np.stack([a[1] for a in arena]))
+                                [g.observations.arena_points() for g in games])
     assert list(batch) == list(builder.keys)
     for k, game in enumerate(games):
         alone = game.observations.build()
@@ -45,10 +44,9 @@ def test_rewards_of_several_matches_equal_each_match_alone(games):
     last_touch = np.array([-1, 0, 3])
     final = np.array([False, True, True])
     score = np.array([[0, 0], [2, 1], [0, 1]])
-    geometry = [g.rewards.geometry() for g in games]
     batch = games[0].rewards.compute_batch(
         MatchArrays.of([g.scene.data for g in games]), goal, last_touch, final, score,
-        np.stack([x[0] for x in geometry]), np.stack([x[1] for x in geometry]))
+        [g.rewards.geometry() for g in games])
     for k, game in enumerate(games):
         alone = game.rewards.compute(int(goal[k]), int(last_touch[k]),
                                      score[k] if final[k] else None)
