@@ -36,5 +36,5 @@ PY
 test -s "$work/match.mp4"
 "$work/venv/bin/python" -m pytest -q -p no:cacheprovider -o markers=slow -m "not slow" \
   tests/football_env/test_bots.py tests/football_env/test_render_and_docs.py \
-  tests/wrappers/test_shipped_decoder.py
+  tests/wrappers/test_shipped_decoder.py tests/football_env/test_shipped_team.py
 echo "wheel check passed"

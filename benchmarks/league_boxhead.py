@@ -108,6 +108,8 @@ def ship(workdir: Path, report: dict[str, Any], command: str) -> Path:
                           "benchmark": {k: v for k, v in report.items() if k != "summary"}}
     shutil.copyfile(workdir / "best_agent.safetensors", out.with_suffix(".safetensors"))
     write_json(out.with_suffix(".json"), meta)
+    for suffix in (".json", ".safetensors"):
+        out.with_suffix(suffix).chmod(0o644)  # package data: readable by everyone
     return out.with_suffix(".json")
 
 

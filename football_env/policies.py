@@ -7,6 +7,8 @@
   "Evaluators");
 * a scripted bot name (``football_env.bots``: ``chaser``, ``chaser_shooter``, ``defender``;
   BoxHead walker only);
+* a trained team shipped with the package (``SHIPPED``: ``league_boxhead``), an exported
+  policy in ``football_env/data``;
 * a path to an exported policy (``NAME.json`` + ``NAME.safetensors``), loaded in NumPy with
   ``baselines.policy.load_policy`` (imported only then; no torch needed).
 
@@ -17,6 +19,7 @@ evaluator pool.
 from __future__ import annotations
 
 import importlib
+import json
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -57,7 +60,28 @@ POLICIES: dict[str, str] = {
     "chaser": "scripted BoxHead bot: drives at the ball and through it",
     "chaser_shooter": "scripted BoxHead bot: gets behind the ball and drives it at the goal",
     "defender": "scripted BoxHead bot: guards its goal, clears the ball when it comes close",
+    "league_boxhead": "trained BoxHead 1v1 player: the top agent of a Stage 3 league run "
+                      "(package data; provenance in its JSON, results in docs/league.md)",
 }
+#: Registered names that are exported policies shipped in ``football_env/data``.
+SHIPPED = ("league_boxhead",)
+
+
+def shipped_policy_path(name: str) -> Path:
+    """The JSON file of shipped policy ``name`` (its weights lie beside it)."""
+    if name not in SHIPPED:
+        raise ValueError(f"no shipped policy {name!r}; shipped: {list(SHIPPED)}")
+    return Path(__file__).parent / "data" / f"{name}.json"
+
+
+def shipped_policy_fits(name: str, walker: str, team_size: int) -> bool:
+    """Whether shipped policy ``name`` plays ``walker`` in teams of ``team_size`` (from its
+    metadata; False when the package lacks its file)."""
+    path = shipped_policy_path(name)
+    if not path.exists():
+        return False
+    meta = json.loads(path.read_text())
+    return meta.get("walker") == walker and int(meta.get("team_size", team_size)) == team_size
 
 
 def _walker_of(env: Any) -> str | None:
@@ -99,6 +123,8 @@ def resolve_policy(spec: str, env: Any, agent: str, seed: int | None = None) -> 
             raise ValueError(f"{spec!r} is a scripted BoxHead bot; the env's walker is "
                              f"{walker!r} (use walker='boxhead', or 'random' or a policy file)")
         return bots.make_bot(spec, env.action_space(agent))
+    if spec in SHIPPED:
+        spec = str(shipped_policy_path(spec))
     if is_policy_file(spec):
         stem = Path(spec).with_suffix("")
         if not stem.with_suffix(".json").exists():
@@ -117,6 +143,10 @@ def _check_policy_fits(policy: Any, env: Any, agent: str, spec: str) -> None:
     if walker and metadata.get("walker") not in (None, walker):
         raise ValueError(f"policy {spec!r} plays the {metadata['walker']!r} walker; the env's "
                          f"walker is {walker!r} (pass --walker {metadata['walker']})")
+    team_size = (getattr(env, "config", None) or {}).get("team_size")
+    if team_size is not None and metadata.get("team_size") not in (None, team_size):
+        raise ValueError(f"policy {spec!r} was trained in teams of {metadata['team_size']}; "
+                         f"the env's team_size is {team_size} (its observations differ)")
     size = metadata.get("action_size")
     shape = env.action_space(agent).shape
     if size is not None and (int(size),) != tuple(shape):

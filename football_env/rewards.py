@@ -93,14 +93,19 @@ def field_grid(half_length: float, half_width: float, grid: int = TERRITORY_GRID
     return np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
 
 
-def territory(player_xy: np.ndarray, team: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Per-team share (..., 2) of the ``points`` (..., G, 2) whose closest player
-    (player_xy (..., n, 2)) is on that team."""
-    dx = points[..., :, 0:1] - player_xy[..., None, :, 0]
-    dy = points[..., :, 1:2] - player_xy[..., None, :, 1]
-    owner = team[np.argmin(dx * dx + dy * dy, axis=-1)]
-    home = np.count_nonzero(owner == 0, axis=-1) / owner.shape[-1]
-    return np.stack([home, 1.0 - home], axis=-1)
+def home_share(grid_x: np.ndarray, grid_y: np.ndarray, x: np.ndarray, y: np.ndarray,
+               home: np.ndarray) -> np.ndarray:
+    """The ``territory`` channel's home share (...,): the fraction of grid points (columns
+    (..., G, 1)) whose closest player (x, y (..., n)) is a ``home`` one (n,) bool."""
+    dx = grid_x - x[..., None, :]
+    dy = grid_y - y[..., None, :]
+    owned = home[(dx * dx + dy * dy).argmin(axis=-1)]
+    return owned.sum(axis=-1) / owned.shape[-1]
+
+
+def _rows(items: Sequence[np.ndarray]) -> np.ndarray:
+    """``np.stack(items)``; a view for one item."""
+    return items[0][None] if len(items) == 1 else np.stack(items)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -119,16 +124,19 @@ class RewardChannels:
         self._team_sign = np.where(team == 0, 1, -1)
         self._has_teammate = self._teammate.any(axis=1)
         self._index = np.arange(n)
+        self._home = team == 0
         self._pitch_cache: tuple | None = None  # (pitch, field grid, opponent goal per player)
 
-    def geometry(self) -> tuple[np.ndarray, np.ndarray]:
-        """The current pitch's territory grid (G, 2) and each player's target (opponent)
-        goal centre (n, 3)."""
+    def geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The current pitch's territory grid as x and y columns (G, 1) each, and each
+        player's target (opponent) goal centre (n, 3)."""
         s = self.scene
         if self._pitch_cache is None or self._pitch_cache[0] is not s.pitch:
             grid = field_grid(s.pitch.field_half_length, s.pitch.field_half_width)
-            self._pitch_cache = (s.pitch, grid, s.goal_centres()[1 - s.player_team])
-        return self._pitch_cache[1], self._pitch_cache[2]
+            self._pitch_cache = (s.pitch, (np.ascontiguousarray(grid[:, 0:1]),
+                                           np.ascontiguousarray(grid[:, 1:2]),
+                                           s.goal_centres()[1 - s.player_team]))
+        return self._pitch_cache[1]
 
     def compute(self, goal: int, last_touch: int,
                 final_score: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -148,7 +156,7 @@ class RewardChannels:
 
     def compute_batch(self, arrays: MatchArrays, goal: np.ndarray, last_touch: np.ndarray,
                       final: np.ndarray, score: np.ndarray,
-                      geometry: Sequence[tuple[np.ndarray, np.ndarray]]
+                      geometry: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]
                       ) -> dict[str, np.ndarray]:
         """``compute`` for M replicas of this scene at once: {name: (M, n)}.
 
@@ -156,9 +164,7 @@ class RewardChannels:
         (M, 2) (read where final); ``geometry``: each match's ``geometry()``.
         """
         s = self.scene
-        grid = np.stack([g[0] for g in geometry])
-        target_goal = np.stack([g[1] for g in geometry])
-        team = s.player_team
+        grid_x, grid_y, target_goal = (_rows([g[i] for g in geometry]) for i in range(3))
         ball = arrays.geom_xpos[:, s.ball_geom]
         ball_vel = arrays.sensordata[:, s.ball_vel_sensor]
         pos = arrays.xpos[:, s.root_body]
@@ -170,23 +176,26 @@ class RewardChannels:
         team_dist = np.where(self._same_team, dist[:, None, :], np.inf)
         closest = np.argmin(team_dist, axis=-1) == self._index
         ball_to_goal = _dot(_unit(target_goal - ball[:, None]), ball_vel[:, None])
-        share = territory(pos[..., :2], team, grid)
+        home = home_share(grid_x, grid_y, pos[..., 0], pos[..., 1], self._home)[:, None]
         after_kick = np.zeros(signed.shape)
-        kicked = np.flatnonzero((last_touch >= 0) & self._has_teammate[last_touch])
-        if kicked.size:  # the ball towards the last toucher's nearest teammate
+        kicked = (np.flatnonzero((last_touch >= 0) & self._has_teammate[last_touch])
+                  if self._has_teammate.any() else ())
+        if len(kicked):  # the ball towards the last toucher's nearest teammate
             kicker = last_touch[kicked]
             mate_dist = np.where(self._teammate[kicker],
                                  _norm(pos[kicked] - ball[kicked, None])[..., 0], np.inf)
             nearest = pos[kicked, np.argmin(mate_dist, axis=-1)]
             after_kick[kicked, kicker] = _dot(_unit(nearest - ball[kicked]), ball_vel[kicked])
-        result = np.sign(score[:, 0] - score[:, 1]).astype(float)[:, None] * self._team_sign
+        result = (np.where(final[:, None], np.sign(score[:, 0] - score[:, 1]).astype(float)
+                           [:, None] * self._team_sign, 0.0) if final.any()
+                  else np.zeros(signed.shape))
         return {
             "scoring": (signed > 0).astype(float),
             "conceding": np.where(signed < 0, -1.0, 0.0),
             "closest_velocity_to_ball": np.where(closest, to_ball, 0.0),
             "velocity_ball_to_goal": ball_to_goal,
             "velocity_player_to_ball": to_ball,
-            "territory": share[:, team],
+            "territory": np.where(self._home, home, 1.0 - home),
             "vel_ball_to_teammate_after_kick": after_kick,
-            "match_result": np.where(final[:, None], result, 0.0),
+            "match_result": result,
         }

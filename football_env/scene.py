@@ -528,6 +528,17 @@ class Scene:
         opt.disableflags = flags | _SENSORS_OFF
         last = self.n_substeps - 1
         try:
+            if after_substep is None and last >= 2:
+                # The same calls grouped: step2, (step1 step2) x (last - 1) in one native
+                # loop, step1, then the last substep with sensors. Fewer returns to Python,
+                # so threads stepping other matches wait less for the GIL.
+                mujoco.mj_step2(m, d)
+                mujoco.mj_step(m, d, last - 1)
+                mujoco.mj_step1(m, d)
+                opt.disableflags = flags
+                mujoco.mj_step2(m, d)
+                mujoco.mj_step1(m, d)
+                return self._blew_up(warnings_before)
             for k in range(self.n_substeps):
                 if k == last:
                     opt.disableflags = flags
@@ -537,6 +548,11 @@ class Scene:
                     after_substep()
         finally:
             opt.disableflags = flags
+        return self._blew_up(warnings_before)
+
+    def _blew_up(self, warnings_before: int) -> bool:
+        """A MuJoCo instability warning since ``warnings_before`` or a non-finite state."""
+        d = self.data
         return bool(int(d.warning.number[_INSTABILITY_INDEX].sum()) > warnings_before
                     or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
 

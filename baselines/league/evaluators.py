@@ -2,8 +2,9 @@
 
 Training never optimises against these players; they only measure Elo. The pool is of
 graded skill: ``random`` (the paper's weakest evaluator), the scripted BoxHead bots of
-``football_env.bots`` (``chaser``, ``chaser_shooter``, ``defender``) and frozen snapshots of
-earlier agents, exported policy files (contract 4). Each evaluator is registered in the pool
+``football_env.bots`` (``chaser``, ``chaser_shooter``, ``defender``), the trained team the
+package ships (``league_boxhead``, BoxHead 1v1) and frozen snapshots of earlier agents,
+exported policy files (contract 4). Each evaluator is registered in the pool
 by name with a *spec*: a name or file that ``football_env.policies.resolve_policy`` loads
 (files act in NumPy, without torch). In the NPMP latent action space (humanoid Stage 3)
 ``random`` draws latents from N(0, I) (:class:`GaussianLatentRandom`).
@@ -32,11 +33,14 @@ class GaussianLatentRandom:
         """No episode state."""
 
 
-def available_evaluators(walker: str) -> list[str]:
-    """Built-in evaluators usable with ``walker`` (scripted bots drive BoxHead only)."""
+def available_evaluators(walker: str, team_size: int = 1) -> list[str]:
+    """Built-in evaluators usable with ``walker`` in teams of ``team_size``: ``random``, for
+    BoxHead the scripted bots, and the shipped trained policies that fit."""
     from football_env import bots
+    from football_env.policies import SHIPPED, shipped_policy_fits
 
-    return ["random", *bots.BOTS] if walker == "boxhead" else ["random"]
+    shipped = [name for name in SHIPPED if shipped_policy_fits(name, walker, team_size)]
+    return ["random", *(bots.BOTS if walker == "boxhead" else ()), *shipped]
 
 
 def is_snapshot(spec: str) -> bool:

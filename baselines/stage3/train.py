@@ -179,8 +179,8 @@ class Stage3Run:
         self.workers = [self._new_worker(k) for k in range(max(1, num_workers))]
         self.payoff = PayoffTable(config.population, config.payoff_decay)
         self.elo = EloTable(config.elo_k, anchors=["random"])
-        self.pool: dict[str, str] = {n: n for n in (config.evaluators or
-                                                    available_evaluators(config.walker))}
+        pool = config.evaluators or available_evaluators(config.walker, config.team_size)
+        self.pool: dict[str, str] = {n: n for n in pool}
         self.counters = {"env_steps": 0, "matches": 0, "rounds": 0, "steps_since_evolution": 0,
                          "evaluations": 0, "last_eval_steps": -1, "elapsed_s": 0.0,
                          "checkpoints": 0, "workers_replaced": 0, "learners_replaced": 0,

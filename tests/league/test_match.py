@@ -26,7 +26,7 @@ def test_play_match_between_evaluators_reports_a_consistent_outcome():
     assert out.result == int(np.sign(out.score[0] - out.score[1]))
     assert team_players(env, 0) == ["home_0"] and team_players(env, 1) == ["away_0"]
     assert set(available_evaluators("boxhead")) == {"random", "chaser", "chaser_shooter",
-                                                    "defender"}
+                                                    "defender", "league_boxhead"}
     assert available_evaluators("humanoid") == ["random"]
     with pytest.raises(ValueError, match="unknown policy"):
         evaluator_team("nobody", env)
