@@ -18,7 +18,9 @@ Measures, on uniformly random actions (2v2 humanoids, walker 2019 by default):
     (``bench_same_states``), the share of the physics limit least skewed by load,
     turbo clocks and the states' cost (falls, contacts);
   * scaling: 1, 2, 4, ... matches in one process: control steps/s of all matches
-    together, and memory per match (resident, and allocated by MuJoCo).
+    together, and memory per match (resident, and allocated by MuJoCo); beside them the
+    same matches split over one worker process per core (``num_processes``:
+    ``football_env.processes``, no GIL shared between cores).
 The one-env share of the physics limit is also given in CPU time (``time.thread_time``
 of both loops). Prints the load average (``os.getloadavg``) beside each section and the
 cores the vector env kept busy (CPU time / wall time): other processes on the machine skew every
@@ -269,8 +271,9 @@ def main(argv=None) -> None:
 
     print(f"\nmatches in one process ({args.vector_steps} steps each, {cores} threads)")
     print(f"{'matches':>8s}{'steps/s':>10s}{'x one env':>10s}{'MB/match':>10s}"
-          f"{'(alloc)':>9s}{'cores busy':>12s}   load")
-    table = {}
+          f"{'(alloc)':>9s}{'cores busy':>12s}{f'{cores} processes':>13s}{'x one env':>10s}"
+          "   load")
+    table, processes = {}, {}
     for n in args.matches:
         before = rss_mb()
         envs = FootballSelfPlayVectorEnv(n, walker_version=v, time_limit=1e6)
@@ -278,8 +281,15 @@ def main(argv=None) -> None:
         memory = (rss_mb() - before) / n
         rate, busy = bench_vector(envs, args.vector_steps)
         table[n] = (rate, envs)
+        if n >= cores > 1:
+            forked = FootballSelfPlayVectorEnv(n, walker_version=v, time_limit=1e6,
+                                               num_processes=cores)
+            processes[n] = bench_vector(forked, args.vector_steps)[0]
+            forked.close()
+        spread = (f"{processes[n]:13.0f}{processes[n] / ours['steps_per_s']:10.2f}"
+                  if n in processes else f"{'-':>13s}{'-':>10s}")
         print(f"{n:8d}{rate:10.0f}{rate / ours['steps_per_s']:10.2f}{memory:10.0f}"
-              f"{allocated_mb(envs):9.0f}{busy:12.2f}   {load()}")
+              f"{allocated_mb(envs):9.0f}{busy:12.2f}{spread}   {load()}")
         if n != max(args.matches):
             envs.close()
     best_n = max(args.matches)
@@ -297,6 +307,11 @@ def main(argv=None) -> None:
     print(f"{'all-core physics limit (cores x one-core limit)':50s}{ceiling:8.0f} steps/s")
     print(f"{'football_env.vector, best of the table':50s}{best:8.0f}  "
           f"({best / ceiling:.0%} of the limit, {best / ours['steps_per_s']:.2f}x one env)")
+    if processes:
+        spread = max(processes.values())
+        print(f"{f'football_env.vector, {cores} processes, best of the table':50s}"
+              f"{spread:8.0f}  ({spread / ceiling:.0%} of the limit, "
+              f"{spread / ours['steps_per_s']:.2f}x one env)")
     print(f"{f'raw mj_step in {cores} threads, {best_n} matches, open loop':50s}"
           f"{refs['threads']:8.0f}  ({refs['threads'] / ceiling:.0%})")
     print(f"{f'mujoco.rollout, {best_n} matches, the same open loop':50s}"

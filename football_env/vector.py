@@ -55,7 +55,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -69,6 +69,9 @@ from football_env.parallel_env import FootballParallelEnv, agent_names
 from football_env.rewards import CHANNELS, channel_key
 from football_env.scenarios import with_scenario
 from football_env.validation import check_actions
+
+if TYPE_CHECKING:
+    from football_env.processes import MatchProcesses
 
 
 def default_num_threads(walker: str | None = None) -> int:
@@ -160,7 +163,42 @@ INFO_CHANNELS = tuple(CHANNELS)
 INFO_CHANNEL_KEYS = tuple(channel_key(c) for c in INFO_CHANNELS)
 
 
-class MatchBatch:
+class BatchResults:
+    """The batched views of a batch's result arrays (``MatchBatch``, and
+    ``football_env.processes.MatchProcesses``): ``games[0]``, ``channels``, ``possessor``,
+    ``score``, ``unstable``, ``touch``, ``fallen``, ``goal``, ``scorer``."""
+
+    def team(self) -> np.ndarray:
+        """(P,) team code of each player: 0 home, 1 away."""
+        return self.games[0].scene.player_team
+
+    def game_reward(self) -> np.ndarray:
+        """(N, P) the env reward: scoring + conceding."""
+        idx = [INFO_CHANNELS.index("scoring"), INFO_CHANNELS.index("conceding")]
+        return self.channels[:, idx[0]] + self.channels[:, idx[1]]
+
+    def infos(self) -> dict[str, np.ndarray]:
+        """The single env's info keys for every match and player, batched: per-match
+        keys (N, ...), per-player keys (N, P), among them one ``reward_<name>`` key (N, P)
+        per reward channel."""
+        team = self.team()
+        channels = self.channels.copy()
+        possession = np.where(self.possessor >= 0, team[np.maximum(self.possessor, 0)], -1)
+        return {
+            "score": self.score.copy(),
+            "physics_unstable": self.unstable.copy(),
+            "touched_ball": self.touch.copy(),
+            "fallen": self.fallen.copy(),
+            "touches": self.touch.copy(),
+            "possession": possession,
+            "goal_team": np.select([self.goal > 0, self.goal < 0], [0, 1], -1),
+            "goal_scorer": self.scorer.copy(),
+            "match_result": channels[:, INFO_CHANNELS.index("match_result")].astype(np.int64),
+            **{key: channels[:, k] for k, key in enumerate(INFO_CHANNEL_KEYS)},
+        }
+
+
+class MatchBatch(BatchResults):
     """N football matches of one configuration, stepped together by ``ChunkRunner``.
 
     Args:
@@ -299,36 +337,6 @@ class MatchBatch:
                 value[unstable] = finite_or_zero(value[unstable])
             self.obs[key][rows] = value
 
-    # ------------------------------------------------------------ batched views
-    def team(self) -> np.ndarray:
-        """(P,) team code of each player: 0 home, 1 away."""
-        return self.games[0].scene.player_team
-
-    def game_reward(self) -> np.ndarray:
-        """(N, P) the env reward: scoring + conceding."""
-        idx = [INFO_CHANNELS.index("scoring"), INFO_CHANNELS.index("conceding")]
-        return self.channels[:, idx[0]] + self.channels[:, idx[1]]
-
-    def infos(self) -> dict[str, np.ndarray]:
-        """The single env's info keys for every match and player, batched: per-match
-        keys (N, ...), per-player keys (N, P), among them one ``reward_<name>`` key (N, P)
-        per reward channel."""
-        team = self.team()
-        channels = self.channels.copy()
-        possession = np.where(self.possessor >= 0, team[np.maximum(self.possessor, 0)], -1)
-        return {
-            "score": self.score.copy(),
-            "physics_unstable": self.unstable.copy(),
-            "touched_ball": self.touch.copy(),
-            "fallen": self.fallen.copy(),
-            "touches": self.touch.copy(),
-            "possession": possession,
-            "goal_team": np.select([self.goal > 0, self.goal < 0], [0, 1], -1),
-            "goal_scorer": self.scorer.copy(),
-            "match_result": channels[:, INFO_CHANNELS.index("match_result")].astype(np.int64),
-            **{key: channels[:, k] for k, key in enumerate(INFO_CHANNEL_KEYS)},
-        }
-
     def close(self) -> None:
         self.runner.close()
 
@@ -363,7 +371,11 @@ class FootballSelfPlayVectorEnv(_Autoreset):
 
     Args:
       num_envs: matches.
-      num_threads: worker threads (default: ``default_num_threads(walker)``).
+      num_threads: worker threads (default: ``default_num_threads(walker)``; with
+        ``num_processes`` > 1, threads per process, default 1).
+      num_processes: worker processes (default 1: the matches are stepped by threads of
+        this process). K > 1 steps them in K spawned processes sharing memory with this one
+        (``football_env.processes``): no GIL shared between cores, the same trajectories.
       autoreset_mode: Gymnasium ``AutoresetMode`` (default ``NEXT_STEP``; ``SAME_STEP``
         puts the ended episodes' last observations and infos in ``infos["final_obs"]``
         / ``infos["final_info"]`` with the ``_final_obs`` mask).
@@ -384,14 +396,20 @@ class FootballSelfPlayVectorEnv(_Autoreset):
 
     def __init__(self, num_envs: int, num_threads: int | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 scenario: str = "football", **env_kwargs: Any):
+                 scenario: str = "football", num_processes: int = 1, **env_kwargs: Any):
         kwargs = with_scenario(scenario, env_kwargs)
         if kwargs.pop("render_mode", None) is not None:
             raise ValueError("the vector envs do not render; render a single env instead")
         for key in ("render_width", "render_height"):
             kwargs.pop(key, None)
         self.flatten_observations = bool(kwargs.pop("flatten_observations", False))
-        self.batch = MatchBatch(num_envs, num_threads, **kwargs)
+        if num_processes == 1:
+            self.batch: MatchBatch | MatchProcesses = MatchBatch(num_envs, num_threads,
+                                                                 **kwargs)
+        else:
+            from football_env.processes import MatchProcesses
+
+            self.batch = MatchProcesses(num_envs, num_processes, num_threads, **kwargs)
         self.num_envs = self.batch.num_matches
         self.num_agents = self.batch.num_players
         self.possible_agents = agent_names(self.batch.team_size)
@@ -517,10 +535,11 @@ class FootballVectorEnv(FootballSelfPlayVectorEnv, gym.vector.VectorEnv):
     def __init__(self, num_envs: int, agent: str = "home_0", num_threads: int | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  scenario: str = "football", max_episode_steps: int | None = None,
-                 **env_kwargs: Any):
+                 num_processes: int = 1, **env_kwargs: Any):
         if max_episode_steps is not None:
             raise ValueError("max_episode_steps is not supported; use time_limit (seconds)")
-        super().__init__(num_envs, num_threads, autoreset_mode, scenario, **env_kwargs)
+        super().__init__(num_envs, num_threads, autoreset_mode, scenario, num_processes,
+                         **env_kwargs)
         if agent not in self.possible_agents:
             raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
         self.agent = agent
