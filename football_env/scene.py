@@ -17,6 +17,7 @@ from __future__ import annotations
 import colorsys
 import copy
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -551,10 +552,11 @@ class Scene:
         return self._blew_up(warnings_before)
 
     def _blew_up(self, warnings_before: int) -> bool:
-        """A MuJoCo instability warning since ``warnings_before`` or a non-finite state."""
+        """A MuJoCo instability warning since ``warnings_before`` or a non-finite state (a
+        sum is finite exactly when every term is: MuJoCo caps sane values at 1e10)."""
         d = self.data
-        return bool(int(d.warning.number[_INSTABILITY_INDEX].sum()) > warnings_before
-                    or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()))
+        return (int(d.warning.number[_INSTABILITY_INDEX].sum()) > warnings_before
+                or not math.isfinite(d.qpos.sum() + d.qvel.sum()))
 
     def goal_scored(self) -> int:
         """dm_control's goal detectors: +1 when the ball centre is strictly inside the
