@@ -37,6 +37,8 @@ def _config(args) -> Stage1Config:
         cfg.track = replace(cfg.track, timesteps=args.expert_steps)
     if args.distill_steps is not None:
         cfg.npmp = replace(cfg.npmp, steps=args.distill_steps)
+    if args.beta is not None:
+        cfg.npmp = replace(cfg.npmp, beta=args.beta)
     if args.rollouts is not None:
         cfg.rollout = replace(cfg.rollout, rollouts_per_expert=args.rollouts)
     if args.action_noise is not None:
@@ -294,6 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
                              "(None: the preset's)")
     parser.add_argument("--distill-steps", type=int, default=None,
                         help="NPMP gradient steps (None: the preset's)")
+    parser.add_argument("--beta", type=float, default=None,
+                        help="weight of the NPMP's KL to its AR(1) prior (None: the preset's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every step")
     parser.add_argument("--out", type=Path, default=None,
                         help="ship: where the decoder goes (None: the package's shipped "

@@ -98,3 +98,15 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     assert meta["provenance"]["dagger_rounds"] == 2
     with pytest.raises(SystemExit, match="did not measure the current"):
         main(["ship", *args, "--out", str(shipped)])
+
+
+def test_command_line_overrides_reach_the_npmp_config():
+    from baselines.stage1.cli import _config, build_parser
+
+    def config(*flags):
+        return _config(build_parser().parse_args(["distill", "--workdir", "w", "--preset",
+                                                  "recipe", *flags]))
+
+    cfg = config("--beta", "0.1", "--distill-steps", "7")
+    assert (cfg.npmp.beta, cfg.npmp.steps) == (0.1, 7)
+    assert config().npmp.beta == 0.01  # the preset's
