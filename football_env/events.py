@@ -12,7 +12,7 @@ at the end of each control step) and upright again after
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -41,12 +41,15 @@ class ContactTracker:
         self.fallen[:] = False
         self._steps_clear[:] = constants.FALLEN_RECOVERY_STEPS
 
-    def begin_step(self) -> None:
+    def begin_step(self, ball_near: bool | None = None) -> None:
+        """Clears the touches; ``ball_near``: whether some player is within ``TOUCH_RANGE``
+        of the ball now (None: read from the state; ``balls_within_reach``)."""
         s = self.scene
         self.touch[:] = False
-        offsets = s.data.xpos[s.root_body] - s.ball_pos()
-        self._ball_near = bool((np.einsum("nd,nd->n", offsets, offsets)
-                                < TOUCH_RANGE ** 2).any())
+        if ball_near is None:
+            ball_near = bool(balls_within_reach(s.data.xpos[s.root_body][None],
+                                                s.ball_pos()[None])[0])
+        self._ball_near = ball_near
 
     def _contacts(self) -> np.ndarray | None:
         d = self.scene.data
@@ -65,10 +68,13 @@ class ContactTracker:
             owners = s.geom_player[other]
             self.touch[owners[owners >= 0]] = True
 
-    def step_physics(self, on_substep: Callable[[], None] | None = None) -> bool:
+    def step_physics(self, on_substep: Callable[[], None] | None = None,
+                     ball_near: bool | None = None, finish: bool = True) -> bool:
         """One control step of the scene's physics with its contacts tracked (and
-        ``on_substep`` called after each substep); True if the physics blew up."""
-        self.begin_step()
+        ``on_substep`` called after each substep); True if the physics blew up.
+        ``ball_near`` as ``begin_step``; ``finish=False`` leaves ``end_step`` to the caller
+        (``end_steps`` of several matches at once)."""
+        self.begin_step(ball_near)
         if not self._ball_near:
             callback = on_substep
         elif on_substep is None:
@@ -79,17 +85,38 @@ class ContactTracker:
                 on_substep()
 
         unstable = self.scene.step_physics(callback)
-        self.end_step()
+        if finish:
+            self.end_step()
         return unstable
 
     def end_step(self) -> None:
         """Reads upper-body ground contacts; updates the fallen flags (10-step rule)."""
-        s = self.scene
-        ground = np.zeros(s.num_players, dtype=bool)
-        g = self._contacts()
-        if g is not None:
-            body = g[:, ::-1][g == s.ground_geom]  # the geoms touching the ground
-            ground[s.geom_player[body[s.geom_upper_body[body]]]] = True
-        self._steps_clear = np.where(ground, 0, self._steps_clear + 1)
-        recovering = self._steps_clear < constants.FALLEN_RECOVERY_STEPS
-        self.fallen = ground | (self.fallen & recovering)
+        end_steps([self])
+
+
+def balls_within_reach(root_xpos: np.ndarray, ball: np.ndarray) -> np.ndarray:
+    """(M,) whether some player's root (M, n, 3) is within ``TOUCH_RANGE`` of the ball (M, 3)."""
+    offsets = root_xpos - ball[:, None]
+    return (np.einsum("mnd,mnd->mn", offsets, offsets) < TOUCH_RANGE ** 2).any(axis=1)
+
+
+def end_steps(trackers: Sequence[ContactTracker]) -> None:
+    """``ContactTracker.end_step`` of M matches on replicas of one scene, in one pass:
+    the upper-body ground contacts of each after its control step, then the fallen flags."""
+    s = trackers[0].scene
+    datas = [t.scene.data for t in trackers]
+    geoms = [d.contact.geom[: d.ncon] for d in datas]
+    ground = np.zeros((len(trackers), s.num_players), dtype=bool)
+    counts = [len(g) for g in geoms]
+    if sum(counts):
+        g = np.concatenate(geoms)
+        match = np.broadcast_to(np.repeat(np.arange(len(trackers)), counts)[:, None], g.shape)
+        hit = g == s.ground_geom
+        body, rows = g[:, ::-1][hit], match[hit]  # the geoms touching the ground, their match
+        upper = s.geom_upper_body[body]
+        ground[rows[upper], s.geom_player[body[upper]]] = True
+    steps = np.where(ground, 0, np.stack([t._steps_clear for t in trackers]) + 1)
+    fallen = ground | (np.stack([t.fallen for t in trackers])
+                       & (steps < constants.FALLEN_RECOVERY_STEPS))
+    for t, steps_row, fallen_row in zip(trackers, steps, fallen):
+        t._steps_clear, t.fallen = steps_row, fallen_row

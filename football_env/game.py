@@ -271,9 +271,16 @@ class FootballGame:
         final = self.goals if self.ends(goal, unstable) else None
         return self.conclude(goal, unstable, self.rewards.compute(goal, self.last_touch, final))
 
-    def simulate(self, actions: np.ndarray) -> tuple[int, bool]:
+    def simulate(self, actions: np.ndarray, ball_near: bool | None = None,
+                 near_goal: bool | None = None, finish_contacts: bool = True
+                 ) -> tuple[int, bool]:
         """The physics of one control step (``step`` without rewards and kick-off): updates
-        touches, the last toucher and the score; returns (goal flag, physics blew up)."""
+        touches, the last toucher and the score; returns (goal flag, physics blew up).
+
+        ``ball_near`` (some player within ``events.TOUCH_RANGE`` of the ball) and
+        ``near_goal`` (the ball within ``GOAL_RANGE`` of a goal) describe the state before
+        the step when the caller has them for many matches at once (None: read here);
+        ``finish_contacts=False`` leaves the fallen flags to ``events.end_steps``."""
         s, d = self.scene, self.scene.data
         d.ctrl[s.actuator_ids] = actions
         self.observations.prev_action[:] = actions
@@ -284,8 +291,9 @@ class FootballGame:
             if not goal:
                 goal = s.goal_scored()
 
-        near = s.ball_near_goal(GOAL_RANGE)
-        unstable = self.unstable = self.contacts.step_physics(first_goal if near else None)
+        near = s.ball_near_goal(GOAL_RANGE) if near_goal is None else near_goal
+        unstable = self.unstable = self.contacts.step_physics(
+            first_goal if near else None, ball_near, finish_contacts)
         self.step_count += 1
         touched = np.flatnonzero(self.contacts.touch)
         if touched.size:

@@ -85,6 +85,13 @@ class PitchGeometry:
         }
 
 
+def near_goal(ball_x: np.ndarray | float, half_length: np.ndarray | float, distance: float
+              ) -> np.ndarray:
+    """Whether balls at ``ball_x`` (along the pitch) are within ``distance`` (m) of a goal box
+    of pitches of ``half_length``."""
+    return np.abs(ball_x) > half_length - 2 * constants.GOAL_SIZE[0] - distance
+
+
 def half_size_from_area(area: float) -> tuple[float, float]:
     """Arena half extents for a total area at dm_control's aspect ratio (``_area_to_size``)."""
     ratio = constants.PITCH_ASPECT_RATIO
@@ -574,8 +581,8 @@ class Scene:
 
     def ball_near_goal(self, distance: float) -> bool:
         """Whether the ball centre is within ``distance`` (m, along the pitch) of a goal box."""
-        x = abs(float(self.data.geom_xpos[self.ball_geom, 0]))
-        return x > self.pitch.half_length - 2 * constants.GOAL_SIZE[0] - distance
+        return bool(near_goal(float(self.data.geom_xpos[self.ball_geom, 0]),
+                              self.pitch.half_length, distance))
 
     # ------------------------------------------------------------------ state
     def ball_pos(self) -> np.ndarray:

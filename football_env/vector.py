@@ -64,10 +64,12 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from football_env.arrays import MatchArrays
-from football_env.game import FootballGame, check_placement, finite_or_zero
+from football_env.events import balls_within_reach, end_steps
+from football_env.game import GOAL_RANGE, FootballGame, check_placement, finite_or_zero
 from football_env.parallel_env import FootballParallelEnv, agent_names
 from football_env.rewards import CHANNELS, channel_key
 from football_env.scenarios import with_scenario
+from football_env.scene import near_goal
 from football_env.validation import check_actions
 
 if TYPE_CHECKING:
@@ -245,6 +247,10 @@ class MatchBatch(BatchResults):
         self._actions = np.zeros((n, p, self.num_actuators))
         self._reset = np.zeros(n, bool)
         self._step = np.zeros(n, bool)
+        # Per match, from its state after the latest run (read by the next step's physics):
+        # a player within touch range of the ball, the ball near a goal.
+        self._ball_near = np.ones(n, bool)
+        self._near_goal = np.ones(n, bool)
         self._placement: dict | None = None
 
     def seed(self, seeds: Sequence[int | None]) -> None:
@@ -268,9 +274,11 @@ class MatchBatch(BatchResults):
 
     def _work(self, chunk: np.ndarray) -> None:
         """One step of a thread's matches: resets and physics match by match, then the
-        rewards and the observations of the chunk's matches in one batched pass each, from
-        one gathering of their arrays (``MatchArrays``; gathered again only for the
-        matches a goal has sent back to kick-off since)."""
+        fallen flags (``events.end_steps``), the rewards and the observations of the
+        chunk's matches in one batched pass each, from one gathering of their arrays
+        (``MatchArrays``; gathered again only for the matches a goal has sent back to
+        kick-off since). The observation pass also reads, for the next step's physics,
+        which matches have the ball within a player's reach or near a goal."""
         stepped, results = [], []
         for j in chunk:
             game = self.games[j]
@@ -279,7 +287,10 @@ class MatchBatch(BatchResults):
                 self._record_reset(j)
             elif self._step[j]:
                 stepped.append(j)
-                results.append(game.simulate(self._actions[j]))
+                results.append(game.simulate(self._actions[j], bool(self._ball_near[j]),
+                                             bool(self._near_goal[j]), finish_contacts=False))
+        if stepped:
+            end_steps([self.games[j].contacts for j in stepped])
         observed = chunk[self._reset[chunk] | self._step[chunk]]
         if not observed.size:
             return
@@ -328,6 +339,11 @@ class MatchBatch(BatchResults):
         """Observations of matches ``rows`` (their current ``arrays``) in one batched pass
         (``FootballGame.observe``)."""
         games = [self.games[j] for j in rows]
+        s = self.games[0].scene
+        ball = arrays.geom_xpos[:, s.ball_geom]
+        self._ball_near[rows] = balls_within_reach(arrays.xpos[:, s.root_body], ball)
+        self._near_goal[rows] = near_goal(ball[:, 0], np.array([g.scene.pitch.half_length
+                                                                  for g in games]), GOAL_RANGE)
         obs = self._builder.build_batch(
             arrays, np.stack([g.observations.prev_action for g in games]),
             [g.observations.arena_points() for g in games])
