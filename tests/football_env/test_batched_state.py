@@ -66,3 +66,35 @@ def test_one_match_reads_its_own_arrays_without_copies(games):
     assert np.shares_memory(arrays.qpos, data.qpos) and arrays.qpos.shape == (1, data.qpos.size)
     stacked = MatchArrays.of([g.scene.data for g in games])
     assert not np.shares_memory(stacked.qpos, data.qpos) and len(stacked) == 3
+
+
+def test_contact_bookkeeping_of_several_matches_equals_each_match_alone():
+    """``events.end_steps`` (fallen flags) and ``balls_within_reach`` over M humanoid matches
+    that are falling at different moments equal each match's own ``end_step`` / ``begin_step``."""
+    from football_env.events import balls_within_reach, end_steps
+
+    template = FootballGame(team_size=2)
+    alone = [template] + [template.replica() for _ in range(2)]
+    batched = [template.replica() for _ in range(3)]
+    for k, (a, b) in enumerate(zip(alone, batched)):
+        a.reset(np.random.default_rng(k))
+        b.reset(np.random.default_rng(k))
+    rng = np.random.default_rng(0)
+    seen_fallen = 0
+    for t in range(40):
+        for k, (a, b) in enumerate(zip(alone, batched)):
+            actions = rng.uniform(-1, 1, (4, 56)) * (k + 1) / 3  # falls at different times
+            a.simulate(actions)
+            b.simulate(actions.copy(), finish_contacts=False)
+        end_steps([b.contacts for b in batched])
+        for a, b in zip(alone, batched):
+            np.testing.assert_array_equal(a.contacts.fallen, b.contacts.fallen, err_msg=str(t))
+            np.testing.assert_array_equal(a.contacts._steps_clear, b.contacts._steps_clear)
+            seen_fallen += int(a.contacts.fallen.sum())
+        s = batched[0].scene
+        reach = balls_within_reach(np.stack([g.scene.data.xpos[s.root_body] for g in batched]),
+                                   np.stack([g.scene.ball_pos() for g in batched]))
+        for g, near in zip(batched, reach):
+            g.contacts.begin_step()
+            assert g.contacts._ball_near == near
+    assert seen_fallen > 0
