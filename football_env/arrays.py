@@ -18,6 +18,11 @@ import numpy as np
 FIELDS = ("qpos", "qvel", "act", "xpos", "xmat", "cvel", "geom_xpos", "sensordata")
 
 
+def stack_rows(items: Sequence[np.ndarray]) -> np.ndarray:
+    """``np.stack(items)``; a view of the only item when there is one (the single env)."""
+    return items[0][None] if len(items) == 1 else np.stack(items)
+
+
 @dataclass(frozen=True)
 class MatchArrays:
     """``FIELDS`` of M matches' ``MjData``, each (M, ...)."""

@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from football_env import constants
+from football_env.arrays import stack_rows
 from football_env.scene import Scene
 
 #: Root-to-ball distance (m) beyond which no touch can happen within one 30 ms step:
@@ -107,16 +108,16 @@ def end_steps(trackers: Sequence[ContactTracker]) -> None:
     datas = [t.scene.data for t in trackers]
     geoms = [d.contact.geom[: d.ncon] for d in datas]
     ground = np.zeros((len(trackers), s.num_players), dtype=bool)
-    counts = [len(g) for g in geoms]
-    if sum(counts):
-        g = np.concatenate(geoms)
-        match = np.broadcast_to(np.repeat(np.arange(len(trackers)), counts)[:, None], g.shape)
+    g = geoms[0] if len(geoms) == 1 else np.concatenate(geoms)
+    if len(g):
         hit = g == s.ground_geom
-        body, rows = g[:, ::-1][hit], match[hit]  # the geoms touching the ground, their match
+        body = g[:, ::-1][hit]  # the geoms touching the ground, contact by contact
         upper = s.geom_upper_body[body]
-        ground[rows[upper], s.geom_player[body[upper]]] = True
-    steps = np.where(ground, 0, np.stack([t._steps_clear for t in trackers]) + 1)
-    fallen = ground | (np.stack([t.fallen for t in trackers])
+        rows = (0 if len(geoms) == 1 else
+                np.repeat(np.arange(len(geoms)), [len(x) for x in geoms])[hit.nonzero()[0]][upper])
+        ground[rows, s.geom_player[body[upper]]] = True
+    steps = np.where(ground, 0, stack_rows([t._steps_clear for t in trackers]) + 1)
+    fallen = ground | (stack_rows([t.fallen for t in trackers])
                        & (steps < constants.FALLEN_RECOVERY_STEPS))
     for t, steps_row, fallen_row in zip(trackers, steps, fallen):
         t._steps_clear, t.fallen = steps_row, fallen_row

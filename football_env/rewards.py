@@ -35,7 +35,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from football_env.arrays import MatchArrays
+from football_env.arrays import MatchArrays, stack_rows
 from football_env.scene import Scene
 
 CHANNELS = (
@@ -103,11 +103,6 @@ def home_share(grid_x: np.ndarray, grid_y: np.ndarray, x: np.ndarray, y: np.ndar
     return owned.sum(axis=-1) / owned.shape[-1]
 
 
-def _rows(items: Sequence[np.ndarray]) -> np.ndarray:
-    """``np.stack(items)``; a view for one item."""
-    return items[0][None] if len(items) == 1 else np.stack(items)
-
-
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("...d,...d->...", a, b)
 
@@ -164,7 +159,7 @@ class RewardChannels:
         (M, 2) (read where final); ``geometry``: each match's ``geometry()``.
         """
         s = self.scene
-        grid_x, grid_y, target_goal = (_rows([g[i] for g in geometry]) for i in range(3))
+        grid_x, grid_y, target_goal = (stack_rows([g[i] for g in geometry]) for i in range(3))
         ball = arrays.geom_xpos[:, s.ball_geom]
         ball_vel = arrays.sensordata[:, s.ball_vel_sensor]
         pos = arrays.xpos[:, s.root_body]
