@@ -13,10 +13,10 @@ Python of one match overlaps the physics of others. (``mujoco.rollout`` also ste
 many ``MjData`` in native threads, but as open-loop ``mj_step`` sequences returning
 states and sensors: it cannot check goals and touches (contacts) after every
 substep, so it would change the game; ``benchmarks/env_speed.py`` measures both.)
-The Python of a match step (rewards, observations, events: about a fifth of it) holds
-the GIL, so one process scales until the Python of all its matches fills one core
-(about five cores at today's costs); on bigger machines run one such process per
-group of cores.
+The Python of a match step (rewards, observations, events: about a tenth of it) holds
+the GIL, and threads stepping other matches wait for it between their physics calls;
+``num_processes=K`` runs the same ``MatchBatch`` code in K worker processes over shared
+memory instead (``football_env.processes``), which shares no GIL between cores.
 
 Two APIs sit on it, both with Gymnasium 1.x autoreset (``AutoresetMode``, default
 ``NEXT_STEP``: the step after an episode ends resets that match, ignores its action
