@@ -4,9 +4,12 @@
 
 Without ``--decoder`` it measures the decoder shipped with the package (3x256) and a
 paper-size decoder (3x1024, 60-d latent, random weights written to a temporary file;
-needs torch); the decoders run in NumPy. Prints steps/s of the raw single-agent drill
-env and of the wrapped env, and of the 2v2 football ParallelEnv raw and wrapped (four
-players, one batched forward), with the ratios.
+needs torch); the decoders run in NumPy. For the single-agent drill env and the 2v2
+football ParallelEnv (four players, one batched forward), driven by random latents, it
+times the wrapped env's steps and, inside them, the wrapped env's own ``step`` (a timing
+timer on the inner env's ``step``): the env alone and the wrapper's overhead on the very same
+trajectory. (Random latents and random joint actions make different trajectories whose
+physics costs differ, so their rates are not the overhead.)
 """
 
 from __future__ import annotations
@@ -40,24 +43,39 @@ def paper_decoder(folder: Path) -> Path:
     return path
 
 
-def rate(env, act, steps: int) -> float:
+def timed_step(env) -> list[float]:
+    """Makes ``env.step`` add its seconds to the returned one-element list."""
+    inside, step = [0.0], env.step
+
+    def timed(action):
+        start = time.perf_counter()
+        out = step(action)
+        inside[0] += time.perf_counter() - start
+        return out
+
+    env.step = timed
+    return inside
+
+
+def split(wrap, make_env, act, steps: int, parallel: bool) -> tuple[float, float]:
+    """(env-alone steps/s, wrapper overhead in us per step) of ``wrap(env)``, ``env``'s own
+    ``step`` timed inside."""
+    inner = make_env()
+    inside = timed_step(inner)
+    env = wrap(inner)
     env.reset(seed=0)
     start = time.perf_counter()
     for _ in range(steps):
-        out = env.step(act())
-        if out[2] is True or out[3] is True:
+        if parallel:
+            env.step({a: act() for a in env.agents})
+            done = not env.agents
+        else:
+            out = env.step(act())
+            done = out[2] is True or out[3] is True
+        if done:
             env.reset()
-    return steps / (time.perf_counter() - start)
-
-
-def rate_parallel(env, act, steps: int) -> float:
-    env.reset(seed=0)
-    start = time.perf_counter()
-    for _ in range(steps):
-        env.step({a: act() for a in env.agents})
-        if not env.agents:
-            env.reset()
-    return steps / (time.perf_counter() - start)
+    total = time.perf_counter() - start
+    return steps / inside[0], (total - inside[0]) / steps * 1e6
 
 
 def main() -> None:
@@ -71,19 +89,15 @@ def main() -> None:
         decoders = ({"given": args.decoder} if args.decoder else
                     {"shipped": shipped_decoder_path("2019"),
                      "paper-size": paper_decoder(Path(tmp))})
-        r_raw = rate(gym.make(args.drill), lambda: rng.uniform(-1, 1, 56), args.steps)
-        q_raw = rate_parallel(football_env.parallel_env(), lambda: rng.uniform(-1, 1, 56),
-                              args.steps)
         for name, path in decoders.items():
-            wrapped = NPMPLatentAction(gym.make(args.drill), path)
-            r_npmp = rate(wrapped, lambda: rng.standard_normal(60), args.steps)
-            print(f"{args.drill}, {name} decoder: raw {r_raw:7.1f} steps/s, NPMP "
-                  f"{r_npmp:7.1f} steps/s, ratio {r_npmp / r_raw:.2f}")
-            p_npmp = NPMPLatentActionParallel(football_env.parallel_env(), path)
-            q_npmp = rate_parallel(p_npmp, lambda: rng.standard_normal(60), args.steps)
-            print(f"football 2v2, {name} decoder: raw {q_raw:7.1f} steps/s, NPMP "
-                  f"{q_npmp:7.1f} steps/s, ratio {q_npmp / q_raw:.2f}")
-
+            for label, wrap, make, parallel in (
+                    (args.drill, NPMPLatentAction, lambda: gym.make(args.drill), False),
+                    ("football 2v2", NPMPLatentActionParallel, football_env.parallel_env, True)):
+                alone, overhead = split(lambda env, w=wrap, p=path: w(env, p), make,
+                                        lambda: rng.standard_normal(60), args.steps, parallel)
+                print(f"{label}, {name} decoder: env alone {alone:7.1f} steps/s, wrapper "
+                      f"+{overhead:6.0f} us/step -> {1e6 / (1e6 / alone + overhead):7.1f} "
+                      f"steps/s ({1 / (1 + overhead * alone / 1e6):.2f} of the env alone)")
 
 if __name__ == "__main__":
     main()
