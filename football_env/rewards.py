@@ -118,6 +118,7 @@ class RewardChannels:
         self._teammate = self._same_team & ~np.eye(n, dtype=bool)
         self._team_sign = np.where(team == 0, 1, -1)
         self._has_teammate = self._teammate.any(axis=1)
+        self._any_teammates = bool(self._has_teammate.any())  # not 1 v 1
         self._index = np.arange(n)
         self._home = team == 0
         self._pitch_cache: tuple | None = None  # (pitch, field grid, opponent goal per player)
@@ -174,7 +175,7 @@ class RewardChannels:
         home = home_share(grid_x, grid_y, pos[..., 0], pos[..., 1], self._home)[:, None]
         after_kick = np.zeros(signed.shape)
         kicked = (np.flatnonzero((last_touch >= 0) & self._has_teammate[last_touch])
-                  if self._has_teammate.any() else ())
+                  if self._any_teammates else ())
         if len(kicked):  # the ball towards the last toucher's nearest teammate
             kicker = last_touch[kicked]
             mate_dist = np.where(self._teammate[kicker],

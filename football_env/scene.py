@@ -536,17 +536,6 @@ class Scene:
         opt.disableflags = flags | _SENSORS_OFF
         last = self.n_substeps - 1
         try:
-            if after_substep is None and last >= 2:
-                # The same calls grouped: step2, (step1 step2) x (last - 1) in one native
-                # loop, step1, then the last substep with sensors. Fewer returns to Python,
-                # so threads stepping other matches wait less for the GIL.
-                mujoco.mj_step2(m, d)
-                mujoco.mj_step(m, d, last - 1)
-                mujoco.mj_step1(m, d)
-                opt.disableflags = flags
-                mujoco.mj_step2(m, d)
-                mujoco.mj_step1(m, d)
-                return self._blew_up(warnings_before)
             for k in range(self.n_substeps):
                 if k == last:
                     opt.disableflags = flags
@@ -556,12 +545,7 @@ class Scene:
                     after_substep()
         finally:
             opt.disableflags = flags
-        return self._blew_up(warnings_before)
-
-    def _blew_up(self, warnings_before: int) -> bool:
-        """A MuJoCo instability warning since ``warnings_before`` or a non-finite state (a
-        sum is finite exactly when every term is: MuJoCo caps sane values at 1e10)."""
-        d = self.data
+        # a sum is finite exactly when every term is (MuJoCo resets values past 1e10)
         return (int(d.warning.number[_INSTABILITY_INDEX].sum()) > warnings_before
                 or not math.isfinite(d.qpos.sum() + d.qvel.sum()))
 
