@@ -337,7 +337,8 @@ class MatchBatch(BatchResults):
 
     def _observe(self, rows: np.ndarray, arrays: MatchArrays) -> None:
         """Observations of matches ``rows`` (their current ``arrays``) in one batched pass
-        (``FootballGame.observe``)."""
+        (``FootballGame.observe``), and, from the same arrays, the ``simulate`` hints of
+        their next step (ball within a player's reach, ball near a goal)."""
         games = [self.games[j] for j in rows]
         s = self.games[0].scene
         ball = arrays.geom_xpos[:, s.ball_geom]
