@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from football_env import constants
-from football_env.arrays import MatchArrays
+from football_env.arrays import MatchArrays, stack_rows
 from football_env.scene import Scene
 from football_env.validation import check_choice
 
@@ -205,8 +205,8 @@ class ObservationBuilder:
         out["world_zaxis"] = xmat[..., 2, :]
         out["prev_action"] = prev_action
         if self.include_arena:
-            out.update(self._arena(np.stack([a[0] for a in arena]),
-                                   np.stack([a[1] for a in arena]), pos, xmat))
+            out.update(self._arena(stack_rows([a[0] for a in arena]),
+                                   stack_rows([a[1] for a in arena]), pos, xmat))
         for key, idx in self._others_idx.items():
             out[key] = sensordata[:, idx]
         return {k: np.asarray(out[k], dtype=np.float32) for k in self.keys}

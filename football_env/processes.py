@@ -27,33 +27,28 @@ from typing import Any
 import numpy as np
 
 from football_env.game import FootballGame
-from football_env.vector import INFO_CHANNELS, BatchResults, ChunkRunner, MatchBatch
+from football_env.vector import BatchResults, ChunkRunner, MatchBatch, result_specs
 
-#: Result arrays of ``MatchBatch`` the workers write (besides ``obs``).
-RESULT_FIELDS = ("channels", "goal", "scorer", "possessor", "touch", "fallen", "unstable",
-                 "terminated", "truncated", "score")
 _ALIGN = 64
 
 
 def _layout(template: FootballGame, n: int) -> dict[str, tuple[tuple[int, ...], str, int]]:
-    """{name: (shape, dtype, byte offset)} of the shared block for ``n`` matches."""
+    """{name: (shape, dtype, byte offset)} of the shared block for ``n`` matches: the result
+    arrays (``vector.result_specs``), then the inputs (actions, reset and step masks)."""
     p, a = template.scene.num_players, template.scene.num_actuators
-    specs: dict[str, tuple[tuple[int, ...], Any]] = {
-        f"obs/{k}": ((n, *v.shape), np.float32) for k, v in template.observations.build().items()}
-    specs.update({
-        "channels": ((n, len(INFO_CHANNELS), p), np.float64),
-        "goal": ((n,), np.int64), "scorer": ((n,), np.int64), "possessor": ((n,), np.int64),
-        "touch": ((n, p), np.bool_), "fallen": ((n, p), np.bool_),
-        "unstable": ((n,), np.bool_), "terminated": ((n,), np.bool_),
-        "truncated": ((n,), np.bool_), "score": ((n, 2), np.int64),
-        "actions": ((n, p, a), np.float64), "reset": ((n,), np.bool_), "step": ((n,), np.bool_),
-    })
+    specs = {name: (shape, dtype) for name, (shape, dtype, _) in
+             result_specs(n, p, template.observations.build()).items()}
+    specs.update({"actions": ((n, p, a), np.float64), "reset": ((n,), np.bool_),
+                  "step": ((n,), np.bool_)})
     layout, offset = {}, 0
     for name, (shape, dtype) in specs.items():
         layout[name] = (shape, np.dtype(dtype).str, offset)
         size = int(np.prod(shape)) * np.dtype(dtype).itemsize
         offset += -(-size // _ALIGN) * _ALIGN
     return layout
+
+
+_INPUTS = ("actions", "reset", "step")
 
 
 def _views(buffer: Any, layout: dict[str, tuple[tuple[int, ...], str, int]]
@@ -76,9 +71,7 @@ def _serve(conn: Any, shm_name: str, layout: dict, rows: tuple[int, int],
         start, stop = rows
         shared = {k: v[start:stop] for k, v in _views(shm.buf, layout).items()}
         batch = MatchBatch(stop - start, num_threads, **game_kwargs)
-        batch.obs = {k: shared[f"obs/{k}"] for k in batch.obs}
-        for field in RESULT_FIELDS:
-            setattr(batch, field, shared[field])
+        batch.set_results({k: v for k, v in shared.items() if k not in _INPUTS})
         conn.send(("ready", None))
         while True:
             command, argument = conn.recv()
@@ -130,10 +123,10 @@ class MatchProcesses(BatchResults):
         layout = _layout(template, n)
         self._shm: SharedMemory | None = SharedMemory(create=True, size=_block_size(layout))
         self._arrays = _views(self._shm.buf, layout)
-        self.obs = {k[4:]: v for k, v in self._arrays.items() if k.startswith("obs/")}
-        for field in RESULT_FIELDS:
-            setattr(self, field, self._arrays[field])
-        self.scorer[:] = self.possessor[:] = -1
+        specs = result_specs(n, self.num_players, {})  # initial values (obs start at zero)
+        for name, (_, _, fill) in specs.items():
+            self._arrays[name][:] = fill
+        self.set_results({k: v for k, v in self._arrays.items() if k not in _INPUTS})
         self.chunks = ChunkRunner(n, min(int(num_processes), n)).chunks
         context = mp.get_context(start_method)
         self._conns, self._workers = [], []
@@ -208,9 +201,8 @@ class MatchProcesses(BatchResults):
             conn.close()
         self._conns, self._workers = [], []
         if self._shm is not None:
-            self._arrays, self.obs = {}, {}
-            for field in RESULT_FIELDS:
-                setattr(self, field, None)
+            self.set_results({k: None for k in self._arrays if k not in _INPUTS})
+            self._arrays, self.obs = {}, {}  # no views left on the block
             try:
                 self._shm.close()
             except BufferError:  # a caller still holds a view: unlinking frees it later

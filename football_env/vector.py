@@ -165,10 +165,34 @@ INFO_CHANNELS = tuple(CHANNELS)
 INFO_CHANNEL_KEYS = tuple(channel_key(c) for c in INFO_CHANNELS)
 
 
+def result_specs(n: int, num_players: int, sample: dict[str, np.ndarray]
+                 ) -> dict[str, tuple[tuple[int, ...], Any, Any]]:
+    """{name: (shape, dtype, initial value)} of a batch's result arrays for ``n`` matches:
+    ``obs/<key>`` per observation key (``sample``: one match's observations), then the
+    fields ``MatchBatch`` documents."""
+    p = num_players
+    specs: dict[str, tuple[tuple[int, ...], Any, Any]] = {
+        f"obs/{k}": ((n, *v.shape), np.float32, 0) for k, v in sample.items()}
+    specs.update({
+        "channels": ((n, len(INFO_CHANNELS), p), np.float64, 0),
+        "goal": ((n,), np.int64, 0), "scorer": ((n,), np.int64, -1),
+        "possessor": ((n,), np.int64, -1), "touch": ((n, p), np.bool_, False),
+        "fallen": ((n, p), np.bool_, False), "unstable": ((n,), np.bool_, False),
+        "terminated": ((n,), np.bool_, False), "truncated": ((n,), np.bool_, False),
+        "score": ((n, 2), np.int64, 0)})
+    return specs
+
+
 class BatchResults:
-    """The batched views of a batch's result arrays (``MatchBatch``, and
-    ``football_env.processes.MatchProcesses``): ``games[0]``, ``channels``, ``possessor``,
-    ``score``, ``unstable``, ``touch``, ``fallen``, ``goal``, ``scorer``."""
+    """The result arrays of a batch (``MatchBatch``, and
+    ``football_env.processes.MatchProcesses``) and their batched views; needs ``games[0]``."""
+
+    def set_results(self, arrays: dict[str, np.ndarray]) -> None:
+        """Binds the arrays named as in ``result_specs``: ``obs`` and the other fields."""
+        self.obs = {k[4:]: v for k, v in arrays.items() if k.startswith("obs/")}
+        for name, value in arrays.items():
+            if not name.startswith("obs/"):
+                setattr(self, name, value)
 
     def team(self) -> np.ndarray:
         """(P,) team code of each player: 0 home, 1 away."""
@@ -232,17 +256,8 @@ class MatchBatch(BatchResults):
         sample = template.observations.build()
         #: In the single env's order (its ``spaces.Dict`` sorts them), which flattening follows.
         self.observation_keys: tuple[str, ...] = tuple(template.observations.space().spaces)
-        self.obs = {k: np.zeros((n, *v.shape), np.float32) for k, v in sample.items()}
-        self.channels = np.zeros((n, len(INFO_CHANNELS), p))
-        self.goal = np.zeros(n, np.int64)
-        self.scorer = np.full(n, -1, np.int64)
-        self.possessor = np.full(n, -1, np.int64)
-        self.touch = np.zeros((n, p), bool)
-        self.fallen = np.zeros((n, p), bool)
-        self.unstable = np.zeros(n, bool)
-        self.terminated = np.zeros(n, bool)
-        self.truncated = np.zeros(n, bool)
-        self.score = np.zeros((n, 2), np.int64)
+        self.set_results({name: np.full(shape, fill, dtype) for name, (shape, dtype, fill)
+                          in result_specs(n, p, sample).items()})
         self.rngs = [np.random.default_rng() for _ in range(n)]
         self._actions = np.zeros((n, p, self.num_actuators))
         self._reset = np.zeros(n, bool)
