@@ -176,15 +176,20 @@ def eligible(steps_since_evolution: int, config: PBTConfig) -> bool:
     return steps_since_evolution >= config.eligible_steps
 
 
-def select(fitness: Sequence[float], rng: np.random.Generator) -> tuple[int, int]:
-    """*Select*: ``(child, parent)``; child = minimum fitness (ties: lowest index), parent
-    uniform at random among the other agents."""
+def select(fitness: Sequence[float], rng: np.random.Generator) -> tuple[int, int] | None:
+    """*Select*: ``(child, parent)``; child = minimum fitness (ties broken uniformly at
+    random), parent uniform at random among the other agents. None when every agent is
+    equally fit (e.g. a population that only drew): no agent is better to inherit from, and
+    a fixed tie-break would overwrite the same agent at every event."""
     f = np.asarray(fitness, float)
     if f.ndim != 1 or len(f) < 2:
         raise ValueError(f"selection needs a population of at least 2, got fitness {f}")
     if not np.all(np.isfinite(f)):
         raise ValueError(f"fitness must be finite, got {f}")
-    child = int(np.argmin(f))
+    if np.all(f == f[0]):
+        return None
+    lowest = np.flatnonzero(f == f.min())
+    child = int(lowest[rng.integers(len(lowest))])
     others = [i for i in range(len(f)) if i != child]
     return child, int(others[rng.integers(len(others))])
 
@@ -226,9 +231,13 @@ class EvolutionEvent:
 
 
 def evolve(fitness: Sequence[float], thetas: Sequence[Mapping[str, float]], config: PBTConfig,
-           rng: np.random.Generator) -> tuple[int, int, HyperParameters]:
+           rng: np.random.Generator) -> tuple[int, int, HyperParameters] | None:
     """Select, then ``Mutate(Crossover(theta_child, theta_parent))``; returns
-    ``(child, parent, new child theta)``. The caller copies the parent's networks."""
-    child, parent = select(fitness, rng)
+    ``(child, parent, new child theta)``, or None when :func:`select` finds no fitter agent.
+    The caller copies the parent's networks."""
+    pair = select(fitness, rng)
+    if pair is None:
+        return None
+    child, parent = pair
     theta = mutate(crossover(thetas[child], thetas[parent], config, rng), config, rng)
     return child, parent, theta

@@ -113,8 +113,10 @@ class Population:
                 self.state["fitness"][i].append(score)
                 self._save()
             fitness.append(self.state["fitness"][i][r])
-        if self.config.evolve and len(self.members) > 1:
-            self._inherit(*evolve(fitness, self.state["hypers"], self.config.pbt, self.rng))
+        event = (evolve(fitness, self.state["hypers"], self.config.pbt, self.rng)
+                 if self.config.evolve and len(self.members) > 1 else None)
+        if event is not None:
+            self._inherit(*event)
         self.state["round"] = r + 1
         self._save()
         self.log(f"round {r + 1}/{self.config.rounds}: fitness "

@@ -376,10 +376,14 @@ class Stage3Run:
             self.checkpoint(plots=evaluated)
 
     def evolve(self) -> None:
-        """One PBT event (Algorithm 1, lines 14-17) on Nash-averaging fitness."""
+        """One PBT event (Algorithm 1, lines 14-17) on Nash-averaging fitness; none while
+        every agent is equally fit (``pbt.select``), retried after the next round."""
         c = self.counters
         nash, fitness = self.payoff.fitness()
-        child, parent, theta = evolve(fitness, self.thetas, self.pbt, self.rng)
+        event = evolve(fitness, self.thetas, self.pbt, self.rng)
+        if event is None:  # all equally fit: try again after the next matches
+            return
+        child, parent, theta = event
         self._call(child, "inherit_state", self._call(parent, "learner_state"))
         self._call(child, "set_hyperparameters", theta)
         self.thetas[child] = theta

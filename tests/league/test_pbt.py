@@ -44,6 +44,14 @@ def test_select_picks_the_minimum_fitness_child_and_a_uniform_other_parent():
         select([0.1], rng)
 
 
+def test_select_breaks_ties_at_random_and_skips_an_equally_fit_population():
+    rng = np.random.default_rng(0)
+    children = [select([0.2, 0.5, 0.2, 0.5], rng)[0] for _ in range(400)]
+    assert set(children) == {0, 2} and 150 < children.count(0) < 250
+    assert select([0.5, 0.5, 0.5], rng) is None
+    assert evolve([0.5, 0.5], [{"policy_lr": 1e-3}] * 2, _config(), rng) is None
+
+
 def test_initial_samples_lie_in_the_initial_ranges():
     cfg = _config()
     rng = np.random.default_rng(1)

@@ -44,7 +44,8 @@ def test_a_tiny_run_leaves_every_table_and_plot(finished_run):
     elo = _rows(workdir / "elo.csv")
     assert {r["player"] for r in elo} >= {"agent_0", "agent_1", "random", "chaser"}
     assert {r["kind"] for r in elo} == {"agent", "evaluator"}
-    assert len(_rows(workdir / "evolution.csv")) >= 1  # PBT ran at least once
+    for event in _rows(workdir / "evolution.csv"):  # events only where fitness differed
+        assert float(event["child_fitness"]) <= float(event["parent_fitness"])
     assert (workdir / "evaluators" / "snapshot_0.safetensors").exists()
     state = json.loads((workdir / "league.json").read_text())
     snapshots = [n for n in state["pool"] if n.startswith("snapshot_")]
@@ -127,6 +128,26 @@ def test_second_generation_regularises_toward_a_first_generation_snapshot(finish
     run.run()
     run.close()
     assert any(r.get("prior_kl") for r in _rows(tmp_path / "metrics.csv"))
+
+
+def test_the_least_fit_agent_inherits_and_an_all_draw_league_does_not_evolve(tmp_path):
+    torch.set_num_threads(1)
+    run = Stage3Run(_config(population=3), tmp_path / "run", show_progress=False)
+    try:
+        for _ in range(3):
+            run.payoff.record(0, 1, 0)  # draws: every agent equally fit
+        run.evolve()
+        assert run.logs["evolution"] == []
+        run.payoff.record(2, 1, 1)  # agent_2 beats agent_1: agent_1 is the least fit
+        run.evolve()
+        [event] = run.logs["evolution"]
+        assert event["child"] == "agent_1" and event["parent"] in ("agent_0", "agent_2")
+        parent = run.names.index(event["parent"])
+        child_weights = run._call(1, "policy_spec")["weights"]
+        for key, value in run._call(parent, "policy_spec")["weights"].items():
+            assert torch.equal(child_weights[key], value), key
+    finally:
+        run.close()
 
 
 def test_ablations_choose_channels_and_priors():

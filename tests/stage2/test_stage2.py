@@ -44,8 +44,10 @@ def test_tiny_writes_four_priors_with_metadata(tiny_run) -> None:
         assert (workdir / drill / "expert.safetensors").exists()
         population = json.loads((workdir / drill / "population.json").read_text())
         assert population["round"] == 2 and all(len(f) == 2 for f in population["fitness"])
-        # One PBT evolution per round: the least fit member inherits from the other.
-        assert len(population["events"]) == 2
+        # One PBT evolution per round whose members' fitness differ: the least fit
+        # member inherits from the other.
+        rounds = [r for r in range(2) if len({f[r] for f in population["fitness"]}) > 1]
+        assert [e["round"] for e in population["events"]] == rounds
         for event in population["events"]:
             r = event["round"]
             fit = [f[r] for f in population["fitness"]]
