@@ -47,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--past-opponents", type=float, default=None,
                    help="share of training matches against frozen earlier agents "
                         "(fictitious self-play; not in the paper: default 0)")
+    p.add_argument("--channel-settings", type=json.loads, default=None, metavar="JSON",
+                   help="starting alpha / gamma of named reward channels, replacing the "
+                        "preset's, e.g. '{\"velocity_ball_to_goal\": {\"gamma\": 0.9}}'")
     p.add_argument("--evaluators", nargs="*", default=None,
                    help="evaluator names or snapshot files (default: random + scripted bots)")
     p.add_argument("--decoder", default=None,
@@ -75,7 +78,7 @@ def config_from_args(args: argparse.Namespace) -> Any:
         "eval_matches": args.eval_matches, "eval_every_steps": args.eval_every,
         "matches_per_worker": args.matches_per_worker,
         "train_time_limit": args.train_seconds, "eval_time_limit": args.eval_seconds,
-        "past_opponents": args.past_opponents,
+        "past_opponents": args.past_opponents, "channel_settings": args.channel_settings,
         "evaluators": tuple(args.evaluators) if args.evaluators is not None else None,
         "decoder": args.decoder, "priors": tuple(args.priors) if args.priors else None,
         "regularise_to": args.regularise_to, "generation": args.generation, "seed": args.seed,

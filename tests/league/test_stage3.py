@@ -205,3 +205,12 @@ def test_cli_flags_override_the_preset():
     with pytest.raises(ValueError, match="matches_per_worker must be a positive integer"):
         tiny(matches_per_worker=0)
     assert cfg.train_time_limit == tiny().train_time_limit
+    args = build_parser().parse_args(["--workdir", "x", "--channel-settings",
+                                      '{"velocity_ball_to_goal": {"alpha": 2.0, "gamma": 0.9}}'])
+    channels = {c.name: c for c in config_from_args(args).channels}
+    assert (channels["velocity_ball_to_goal"].alpha,
+            channels["velocity_ball_to_goal"].gamma) == (2.0, 0.9)
+    assert channels["scoring"].alpha == 1.0  # the preset's settings are replaced, not merged
+    with pytest.raises(ValueError, match="does not use"):
+        config_from_args(build_parser().parse_args(
+            ["--workdir", "x", "--channel-settings", '{"territory": {"alpha": 1.0}}']))
