@@ -176,6 +176,10 @@ def eligible(steps_since_evolution: int, config: PBTConfig) -> bool:
     return steps_since_evolution >= config.eligible_steps
 
 
+#: Fitness values closer than this are equal (Nash fitness comes from a solver's tolerance).
+_FITNESS_TIE = 1e-6
+
+
 def select(fitness: Sequence[float], rng: np.random.Generator) -> tuple[int, int] | None:
     """*Select*: ``(child, parent)``; child = minimum fitness (ties broken uniformly at
     random), parent uniform at random among the other agents. None when every agent is
@@ -186,9 +190,9 @@ def select(fitness: Sequence[float], rng: np.random.Generator) -> tuple[int, int
         raise ValueError(f"selection needs a population of at least 2, got fitness {f}")
     if not np.all(np.isfinite(f)):
         raise ValueError(f"fitness must be finite, got {f}")
-    if np.all(f == f[0]):
+    if np.ptp(f) <= _FITNESS_TIE:
         return None
-    lowest = np.flatnonzero(f == f.min())
+    lowest = np.flatnonzero(f <= f.min() + _FITNESS_TIE)
     child = int(lowest[rng.integers(len(lowest))])
     others = [i for i in range(len(f)) if i != child]
     return child, int(others[rng.integers(len(others))])

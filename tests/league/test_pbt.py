@@ -49,6 +49,7 @@ def test_select_breaks_ties_at_random_and_skips_an_equally_fit_population():
     children = [select([0.2, 0.5, 0.2, 0.5], rng)[0] for _ in range(400)]
     assert set(children) == {0, 2} and 150 < children.count(0) < 250
     assert select([0.5, 0.5, 0.5], rng) is None
+    assert select([0.5, 0.5 - 1e-9, 0.5], rng) is None  # a solver's rounding is a tie
     assert evolve([0.5, 0.5], [{"policy_lr": 1e-3}] * 2, _config(), rng) is None
 
 
