@@ -5,7 +5,9 @@ Used to choose the ``boxhead`` preset's starting channel weights and discounts
 population, no self-play) learns for ``--minutes`` against ``--opponent``, printing the mean
 per-channel returns of the last 4 training matches (15 s, ``--train-seconds``), then plays
 ``--eval-matches`` deterministic 90 s matches against each of ``--eval-opponents`` (sides
-alternate) with the league's own evaluation (``MatchWorker.eval_match``).
+alternate) with the league's own evaluation (``MatchWorker.eval_match``). Every 4 matches it
+also prints the share of steps whose policy mean lies outside the action box, per dimension
+(:func:`saturated_share`; docs/league.md, eighth run).
 
     python benchmarks/stage3_agent_vs_evaluator.py --minutes 25 \\
         --theta '{"alpha/closest_velocity_to_ball": 0.3, "alpha/velocity_ball_to_goal": 1.0,
@@ -25,7 +27,7 @@ import time
 import numpy as np
 import torch
 
-from baselines.league.agent import LeagueAgent
+from baselines.league.agent import AgentTeam, LeagueAgent
 from baselines.league.evaluators import evaluator_team
 from baselines.league.match import play_match
 from baselines.league.pbt import sample_hyperparameters
@@ -33,6 +35,28 @@ from baselines.league.worker import MatchWorker
 from baselines.stage3.config import boxhead
 from baselines.stage3.train import make_env, mpo_config
 from football_env.constants import EVALUATION_TIME_LIMIT
+
+
+def saturated_share(agent: LeagueAgent, env, seed: int = 99, steps: int = 300) -> list[float]:
+    """Per action dimension, the share of ``steps`` steps of a deterministic match against
+    ``random`` in which the policy's mean lies outside [-1, 1] (the env clips it there, and
+    a mean pinned outside no longer depends on the state)."""
+    team = AgentTeam(agent.actor, agent.config, sink=None, deterministic=True)
+    random_team = evaluator_team("random", env, seed=seed)
+    obs, _ = env.reset(seed=seed)
+    team.reset(["home_0"])
+    random_team.reset(["away_0"])
+    means = []
+    for _ in range(steps):
+        out = agent.actor.act({k: v[None] for k, v in obs["home_0"].items()}, team.state,
+                              deterministic=True)
+        team.state = out.state
+        means.append(np.asarray(out.action[0]))
+        obs, *_ = env.step({"home_0": out.env_action[0],
+                            **random_team({"away_0": obs["away_0"]})})
+        if not env.agents:
+            break
+    return np.round((np.abs(np.asarray(means)) > 1.0).mean(0), 2).tolist()
 
 
 def main() -> None:
@@ -69,8 +93,8 @@ def main() -> None:
         m += 1
         if m % 4 == 0:
             print(f"{time.monotonic() - start:6.0f} s  {agent.env_steps} env steps  returns "
-                  f"{np.round(np.mean(returns[-4:], axis=0), 2).tolist()}  score {out.score}",
-                  flush=True)
+                  f"{np.round(np.mean(returns[-4:], axis=0), 2).tolist()}  score {out.score}"
+                  f"  saturated {saturated_share(agent, env)}", flush=True)
     # Evaluation as the league's Elo rounds play it (MatchWorker.eval_match), in 90 s matches.
     worker = MatchWorker(functools.partial(make_env, dataclasses.replace(
         cfg, eval_time_limit=EVALUATION_TIME_LIMIT).to_dict()), args.seed)
