@@ -27,7 +27,7 @@ import time
 import numpy as np
 import torch
 
-from baselines.league.agent import AgentTeam, LeagueAgent
+from baselines.league.agent import LeagueAgent
 from baselines.league.evaluators import evaluator_team
 from baselines.league.match import play_match
 from baselines.league.pbt import sample_hyperparameters
@@ -41,16 +41,14 @@ def saturated_share(agent: LeagueAgent, env, seed: int = 99, steps: int = 300) -
     """Per action dimension, the share of ``steps`` steps of a deterministic match against
     ``random`` in which the policy's mean lies outside [-1, 1] (the env clips it there, and
     a mean pinned outside no longer depends on the state)."""
-    team = AgentTeam(agent.actor, agent.config, sink=None, deterministic=True)
     random_team = evaluator_team("random", env, seed=seed)
     obs, _ = env.reset(seed=seed)
-    team.reset(["home_0"])
     random_team.reset(["away_0"])
-    means = []
+    state, means = agent.actor.initial_state(1), []
     for _ in range(steps):
-        out = agent.actor.act({k: v[None] for k, v in obs["home_0"].items()}, team.state,
+        out = agent.actor.act({k: v[None] for k, v in obs["home_0"].items()}, state,
                               deterministic=True)
-        team.state = out.state
+        state = out.state
         means.append(np.asarray(out.action[0]))
         obs, *_ = env.step({"home_0": out.env_action[0],
                             **random_team({"away_0": obs["away_0"]})})

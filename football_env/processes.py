@@ -39,7 +39,7 @@ def _layout(template: FootballGame, n: int) -> dict[str, tuple[tuple[int, ...], 
     specs = {name: (shape, dtype) for name, (shape, dtype, _) in
              result_specs(n, p, template.observations.build()).items()}
     specs.update({"actions": ((n, p, a), np.float64), "reset": ((n,), np.bool_),
-                  "step": ((n,), np.bool_)})
+                  "step": ((n,), np.bool_)})  # the inputs (_INPUTS)
     layout, offset = {}, 0
     for name, (shape, dtype) in specs.items():
         layout[name] = (shape, np.dtype(dtype).str, offset)
@@ -49,6 +49,11 @@ def _layout(template: FootballGame, n: int) -> dict[str, tuple[tuple[int, ...], 
 
 
 _INPUTS = ("actions", "reset", "step")
+
+
+def _results(arrays: dict[str, Any]) -> dict[str, Any]:
+    """The result arrays of the shared block's views (everything but the inputs)."""
+    return {k: v for k, v in arrays.items() if k not in _INPUTS}
 
 
 def _views(buffer: Any, layout: dict[str, tuple[tuple[int, ...], str, int]]
@@ -71,7 +76,7 @@ def _serve(conn: Any, shm_name: str, layout: dict, rows: tuple[int, int],
         start, stop = rows
         shared = {k: v[start:stop] for k, v in _views(shm.buf, layout).items()}
         batch = MatchBatch(stop - start, num_threads, **game_kwargs)
-        batch.set_results({k: v for k, v in shared.items() if k not in _INPUTS})
+        batch.set_results(_results(shared))
         conn.send(("ready", None))
         while True:
             command, argument = conn.recv()
@@ -126,7 +131,7 @@ class MatchProcesses(BatchResults):
         specs = result_specs(n, self.num_players, {})  # initial values (obs start at zero)
         for name, (_, _, fill) in specs.items():
             self._arrays[name][:] = fill
-        self.set_results({k: v for k, v in self._arrays.items() if k not in _INPUTS})
+        self.set_results(_results(self._arrays))
         self.chunks = ChunkRunner(n, min(int(num_processes), n)).chunks
         context = mp.get_context(start_method)
         self._conns, self._workers = [], []
@@ -201,7 +206,7 @@ class MatchProcesses(BatchResults):
             conn.close()
         self._conns, self._workers = [], []
         if self._shm is not None:
-            self.set_results({k: None for k in self._arrays if k not in _INPUTS})
+            self.set_results(dict.fromkeys(_results(self._arrays)))
             self._arrays, self.obs = {}, {}  # no views left on the block
             try:
                 self._shm.close()
