@@ -7,7 +7,7 @@ per-channel returns of the last 4 training matches (15 s, ``--train-seconds``), 
 ``--eval-matches`` deterministic 90 s matches against each of ``--eval-opponents`` (sides
 alternate) with the league's own evaluation (``MatchWorker.eval_match``). Every 4 matches it
 also prints the share of steps whose policy mean lies outside the action box, per dimension
-(:func:`saturated_share`; docs/league.md, eighth run).
+and the spread of the means over states (:func:`mean_statistics`; docs/league.md, eighth run).
 
     python benchmarks/stage3_agent_vs_evaluator.py --minutes 25 \\
         --theta '{"alpha/closest_velocity_to_ball": 0.3, "alpha/velocity_ball_to_goal": 1.0,
@@ -37,10 +37,12 @@ from baselines.stage3.train import make_env, mpo_config
 from football_env.constants import EVALUATION_TIME_LIMIT
 
 
-def saturated_share(agent: LeagueAgent, env, seed: int = 99, steps: int = 300) -> list[float]:
-    """Per action dimension, the share of ``steps`` steps of a deterministic match against
-    ``random`` in which the policy's mean lies outside [-1, 1] (the env clips it there, and
-    a mean pinned outside no longer depends on the state)."""
+def mean_statistics(agent: LeagueAgent, env, seed: int = 99,
+                    steps: int = 300) -> tuple[list[float], list[float]]:
+    """Per action dimension, over ``steps`` steps of a deterministic match against ``random``:
+    the share of steps in which the policy's mean lies outside [-1, 1] (the env clips it
+    there, and a mean pinned outside no longer depends on the state), and the mean's
+    standard deviation over those states (near 0: the policy ignores what it sees)."""
     random_team = evaluator_team("random", env, seed=seed)
     obs, _ = env.reset(seed=seed)
     random_team.reset(["away_0"])
@@ -54,7 +56,9 @@ def saturated_share(agent: LeagueAgent, env, seed: int = 99, steps: int = 300) -
                             **random_team({"away_0": obs["away_0"]})})
         if not env.agents:
             break
-    return np.round((np.abs(np.asarray(means)) > 1.0).mean(0), 2).tolist()
+    means = np.asarray(means, np.float64)
+    return (np.round((np.abs(means) > 1.0).mean(0), 2).tolist(),
+            np.round(means.std(0), 2).tolist())
 
 
 def main() -> None:
@@ -92,7 +96,7 @@ def main() -> None:
         if m % 4 == 0:
             print(f"{time.monotonic() - start:6.0f} s  {agent.env_steps} env steps  returns "
                   f"{np.round(np.mean(returns[-4:], axis=0), 2).tolist()}  score {out.score}"
-                  f"  saturated {saturated_share(agent, env)}", flush=True)
+                  f"  saturated, std of means {mean_statistics(agent, env)}", flush=True)
     # Evaluation as the league's Elo rounds play it (MatchWorker.eval_match), in 90 s matches.
     worker = MatchWorker(functools.partial(make_env, dataclasses.replace(
         cfg, eval_time_limit=EVALUATION_TIME_LIMIT).to_dict()), args.seed)

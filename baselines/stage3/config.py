@@ -163,6 +163,9 @@ BOXHEAD_MPO: dict[str, Any] = dict(
     sequence_period=4, batch_size=32, replay_ratio=32.0, min_replay_size=2_000,
     replay_capacity=20_000, policy_lr=3e-4, critic_lr=3e-4, target_update_period=50,
     epsilon_mean=5e-2, epsilon_stddev=1e-4, num_samples=10, init_temperature=1.0,
+    # Out-of-bounds penalty bound 20x Acme's 1e-3: with 1e-3 the trained means drifted outside
+    # the action box and stayed pinned there (docs/league.md, "their means saturate").
+    epsilon_penalty=0.02,
 )
 
 #: Smallest networks and batches (CI).
