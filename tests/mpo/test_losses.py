@@ -146,3 +146,38 @@ def test_mixture_kl_upper_bound_holds() -> None:
     # Single component: the estimator recovers the analytic KL (bound is then tight).
     one = mixture_kl_estimate(mean, std, pm[:1], ps[:1], torch.ones(1), num_samples=20_000)
     torch.testing.assert_close(one, gaussian_kl(mean, std, pm[0], ps[0]), atol=0.1, rtol=0.03)
+
+
+def _mean_after_mpo_steps(config: MPOConfig, iterations: int = 600) -> float:
+    """Mean of a policy improved by ``iterations`` MPO steps on a bandit whose critic, like the
+    one of a bounded Box, sees ``clip(a, -1, 1)``: Q rises up to the bound, then is flat."""
+    torch.manual_seed(0)
+    duals = DualVariables(1, config)
+    mean, std = torch.zeros(16, 1, requires_grad=True), torch.full((16, 1), 0.3)
+    opt = torch.optim.Adam([mean], lr=3e-2)
+    dual_opt = torch.optim.Adam(duals.parameters(), lr=1e-2)
+    for _ in range(iterations):
+        t_mean = mean.detach().clone()
+        actions = t_mean + std * torch.randn(10, 16, 1)
+        q = actions.clamp(-1.0, 1.0)[..., 0]
+        loss = mpo_policy_loss(mean, std, t_mean, std, actions, q, duals, config).loss
+        opt.zero_grad()
+        dual_opt.zero_grad()
+        loss.backward()
+        opt.step()
+        dual_opt.step()
+        duals.clamp_()
+    return mean.mean().item()
+
+
+def test_out_of_bounds_penalty_keeps_the_mean_near_the_box() -> None:
+    """Where the critic is flat beyond the bound, an unpenalised mean drifts outside the box
+    (where the env's clip makes every sample the same action); the MO-MPO penalty holds it at
+    an equilibrium that a larger bound ``epsilon_penalty`` moves closer to the box (the
+    BoxHead preset's 0.02; docs/league.md, "their means saturate")."""
+    common = dict(epsilon_mean=5e-2, epsilon_stddev=1e-4, init_temperature=1.0)
+    free = _mean_after_mpo_steps(MPOConfig(action_penalization=False, **common))
+    weak = _mean_after_mpo_steps(MPOConfig(epsilon_penalty=1e-3, **common))
+    firm = _mean_after_mpo_steps(MPOConfig(epsilon_penalty=0.02, **common))
+    assert firm < weak < free
+    assert free > 1.8 and firm < 1.45
