@@ -11,6 +11,8 @@
    statistics from ``baselines.analysis`` (possession, ball-to-goal velocity, ball control,
    close to ball, speed; the paper's direction: trained agents hold the ball more and move it
    toward the goal faster than random).
+3. Reports where the top agent's means lie (share outside the action box and their spread
+   over states, per dimension; ``baselines.policy.diagnostics``).
 
     python benchmarks/league_boxhead.py --workdir runs/league_boxhead --minutes 90 \
         [--train-seconds 45 --past-opponents 0.5]
@@ -83,6 +85,20 @@ def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 
             "seconds": seconds}
 
 
+def policy_means(spec: str) -> dict[str, list[float]]:
+    """Where the policy's means lie over 300 steps against random actions (share outside
+    the action box, spread over states: ``baselines.policy.diagnostics``)."""
+    import football_env
+    from baselines.policy import load_policy
+    from baselines.policy.diagnostics import mean_statistics
+
+    env = football_env.parallel_env(team_size=1, walker="boxhead")
+    try:
+        return mean_statistics(load_policy(spec), env)
+    finally:
+        env.close()
+
+
 def training_flags(train_seconds: float | None, past_opponents: float | None) -> list[str]:
     """The stage3 flags of the run's settings beyond the preset's."""
     flags = []
@@ -148,6 +164,8 @@ def main() -> None:
         for (key, _, _), future in zip(series, futures):
             report[key] = future.result()
             print(key, json.dumps(report[key]), flush=True)
+    report["best_agent_means"] = policy_means(best)
+    print("best_agent_means", json.dumps(report["best_agent_means"]), flush=True)
     (args.workdir / "benchmark.json").write_text(json.dumps(report, indent=1))
     if args.ship:
         saved = json.loads((args.workdir / "config.json").read_text())

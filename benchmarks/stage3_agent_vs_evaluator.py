@@ -7,7 +7,8 @@ per-channel returns of the last 4 training matches (15 s, ``--train-seconds``), 
 ``--eval-matches`` deterministic 90 s matches against each of ``--eval-opponents`` (sides
 alternate) with the league's own evaluation (``MatchWorker.eval_match``). Every 4 matches it
 also prints the share of steps whose policy mean lies outside the action box, per dimension
-and the spread of the means over states (:func:`mean_statistics`; docs/league.md, eighth run).
+and the spread of the means over states (``baselines.policy.diagnostics``; docs/league.md,
+eighth run).
 
     python benchmarks/stage3_agent_vs_evaluator.py --minutes 25 \\
         --theta '{"alpha/closest_velocity_to_ball": 0.3, "alpha/velocity_ball_to_goal": 1.0,
@@ -22,6 +23,7 @@ import argparse
 import dataclasses
 import functools
 import json
+import tempfile
 import time
 
 import numpy as np
@@ -32,33 +34,19 @@ from baselines.league.evaluators import evaluator_team
 from baselines.league.match import play_match
 from baselines.league.pbt import sample_hyperparameters
 from baselines.league.worker import MatchWorker
+from baselines.policy import export_policy, load_policy
+from baselines.policy.diagnostics import mean_statistics
 from baselines.stage3.config import boxhead
 from baselines.stage3.train import make_env, mpo_config
 from football_env.constants import EVALUATION_TIME_LIMIT
 
 
-def mean_statistics(agent: LeagueAgent, env, seed: int = 99,
-                    steps: int = 300) -> tuple[list[float], list[float]]:
-    """Per action dimension, over ``steps`` steps of a deterministic match against ``random``:
-    the share of steps in which the policy's mean lies outside [-1, 1] (the env clips it
-    there, and a mean pinned outside no longer depends on the state), and the mean's
-    standard deviation over those states (near 0: the policy ignores what it sees)."""
-    random_team = evaluator_team("random", env, seed=seed)
-    obs, _ = env.reset(seed=seed)
-    random_team.reset(["away_0"])
-    state, means = agent.actor.initial_state(1), []
-    for _ in range(steps):
-        out = agent.actor.act({k: v[None] for k, v in obs["home_0"].items()}, state,
-                              deterministic=True)
-        state = out.state
-        means.append(np.asarray(out.action[0]))
-        obs, *_ = env.step({"home_0": out.env_action[0],
-                            **random_team({"away_0": obs["away_0"]})})
-        if not env.agents:
-            break
-    means = np.asarray(means, np.float64)
-    return (np.round((np.abs(means) > 1.0).mean(0), 2).tolist(),
-            np.round(means.std(0), 2).tolist())
+def policy_means(agent: LeagueAgent, env) -> dict[str, list[float]]:
+    """:func:`baselines.policy.diagnostics.mean_statistics` of ``agent``'s exported policy."""
+    with tempfile.TemporaryDirectory() as tmp:
+        export_policy(f"{tmp}/probe", agent.actor, env.action_space("home_0"),
+                      walker="boxhead")
+        return mean_statistics(load_policy(f"{tmp}/probe"), env)
 
 
 def main() -> None:
@@ -96,7 +84,7 @@ def main() -> None:
         if m % 4 == 0:
             print(f"{time.monotonic() - start:6.0f} s  {agent.env_steps} env steps  returns "
                   f"{np.round(np.mean(returns[-4:], axis=0), 2).tolist()}  score {out.score}"
-                  f"  saturated, std of means {mean_statistics(agent, env)}", flush=True)
+                  f"  means {policy_means(agent, env)}", flush=True)
     # Evaluation as the league's Elo rounds play it (MatchWorker.eval_match), in 90 s matches.
     worker = MatchWorker(functools.partial(make_env, dataclasses.replace(
         cfg, eval_time_limit=EVALUATION_TIME_LIMIT).to_dict()), args.seed)
