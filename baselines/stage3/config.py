@@ -204,7 +204,12 @@ def boxhead(**overrides: Any) -> Stage3Config:
       ball-chasing weight at 0.3 and scoring at 3 was the better of two 25-minute single-
       agent probes (3-0 in goals against random over 12 matches of 90 s);
     * four training matches per worker at once (``matches_per_worker``): 1.29x the env
-      steps/s of one match per round (``benchmarks/trainer_speed.py``, README "Speed").
+      steps/s of one match per round (``benchmarks/trainer_speed.py``, README "Speed");
+    * out-of-bounds penalty bound ``epsilon_penalty`` 0.02 (``BOXHEAD_MPO``): with Acme's
+      1e-3 the eighth population's top agent kept its kick mean pinned near -2.8 (outside
+      the box on 99 / 30 / 100 % of steps), with 0.05 a probe's means stopped varying with
+      the state, with 0.02 the ninth population's top agent is outside on 40 / 23 / 19 %
+      with spread 0.5-0.6 and beat random over 64 matches (+0.094, [+0.020, +0.167]).
     """
     kw: dict[str, Any] = dict(
         train_time_limit=15.0, eval_time_limit=30.0, eval_matches=8, eval_every_steps=60_000,
