@@ -86,8 +86,8 @@ def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 
 
 
 def policy_means(spec: str) -> dict[str, list[float]]:
-    """Where the policy's means lie over 300 steps against random actions (share outside
-    the action box, spread over states: ``baselines.policy.diagnostics``)."""
+    """Where the policy's means lie over 4 matches of 300 steps against random actions
+    (share outside the action box, spread over states: ``baselines.policy.diagnostics``)."""
     import football_env
     from baselines.policy import load_policy
     from baselines.policy.diagnostics import mean_statistics

@@ -41,7 +41,7 @@ from baselines.stage3.train import make_env, mpo_config
 from football_env.constants import EVALUATION_TIME_LIMIT
 
 
-def policy_means(agent: LeagueAgent, env) -> dict[str, list[float]]:
+def agent_means(agent: LeagueAgent, env) -> dict[str, list[float]]:
     """:func:`baselines.policy.diagnostics.mean_statistics` of ``agent``'s exported policy."""
     with tempfile.TemporaryDirectory() as tmp:
         export_policy(f"{tmp}/probe", agent.actor, env.action_space("home_0"),
@@ -84,7 +84,7 @@ def main() -> None:
         if m % 4 == 0:
             print(f"{time.monotonic() - start:6.0f} s  {agent.env_steps} env steps  returns "
                   f"{np.round(np.mean(returns[-4:], axis=0), 2).tolist()}  score {out.score}"
-                  f"  means {policy_means(agent, env)}", flush=True)
+                  f"  means {agent_means(agent, env)}", flush=True)
     # Evaluation as the league's Elo rounds play it (MatchWorker.eval_match), in 90 s matches.
     worker = MatchWorker(functools.partial(make_env, dataclasses.replace(
         cfg, eval_time_limit=EVALUATION_TIME_LIMIT).to_dict()), args.seed)

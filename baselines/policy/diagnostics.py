@@ -3,8 +3,8 @@
 An MPO policy for a bounded Box is a Gaussian in the unbounded space whose samples the env
 clips to [-1, 1] (``NumpyPolicy.to_env``). A mean outside the box acts like the bound
 whatever its value, so a policy whose mean stays outside in some dimension does the same
-thing there in every state: ``docs/league.md`` ("their means saturate") found trained
-BoxHead agents pinned at -2.3 and -2.7 in two of three dimensions.
+thing there in every state: ``docs/league.md`` ("their means saturate") found a trained
+BoxHead agent's kick pinned near -2.8, outside the box on every step.
 """
 
 from __future__ import annotations
