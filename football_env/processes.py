@@ -30,6 +30,7 @@ from football_env.game import FootballGame
 from football_env.vector import BatchResults, ChunkRunner, MatchBatch, result_specs
 
 _ALIGN = 64
+_INPUTS = ("actions", "reset", "step")  # written by the parent, read by the workers
 
 
 def _layout(template: FootballGame, n: int) -> dict[str, tuple[tuple[int, ...], str, int]]:
@@ -38,17 +39,13 @@ def _layout(template: FootballGame, n: int) -> dict[str, tuple[tuple[int, ...], 
     p, a = template.scene.num_players, template.scene.num_actuators
     specs = {name: (shape, dtype) for name, (shape, dtype, _) in
              result_specs(n, p, template.observations.build()).items()}
-    specs.update({"actions": ((n, p, a), np.float64), "reset": ((n,), np.bool_),
-                  "step": ((n,), np.bool_)})  # the inputs (_INPUTS)
+    specs.update(zip(_INPUTS, (((n, p, a), np.float64), ((n,), np.bool_), ((n,), np.bool_))))
     layout, offset = {}, 0
     for name, (shape, dtype) in specs.items():
         layout[name] = (shape, np.dtype(dtype).str, offset)
         size = int(np.prod(shape)) * np.dtype(dtype).itemsize
         offset += -(-size // _ALIGN) * _ALIGN
     return layout
-
-
-_INPUTS = ("actions", "reset", "step")
 
 
 def _results(arrays: dict[str, Any]) -> dict[str, Any]:

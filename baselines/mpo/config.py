@@ -80,6 +80,9 @@ class MPOConfig:
     # temperature (MO-MPO, bound ``epsilon_penalty``) keeps the policy inside the bounds.
     # Unbounded Box action spaces (``Box(-inf, inf)``, e.g. the NPMP latent of
     # ``wrappers.NPMPLatentAction``) are used as they are: no clipping anywhere and no penalty.
+    # Acme's 1e-3 let trained BoxHead means drift outside the box and stay pinned there; the
+    # Stage 3 ``boxhead`` preset uses 0.02 (docs/league.md, "their means saturate"). Check
+    # other bounded tasks with ``baselines.policy.diagnostics.mean_statistics``.
     action_penalization: bool = True
     epsilon_penalty: float = 1e-3
     # Initial values of the duals (passed through softplus, as in Acme).
