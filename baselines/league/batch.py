@@ -5,7 +5,10 @@ Match k is played between agents ``pairs[k] = (home, away)`` (indices into ``act
 agent acts for all of its players in all matches in one forward pass, one recurrent state
 row and one replay adder per (match, player) (each player acts on its own observation: the
 agent cloned into its team, independent execution as in :func:`baselines.league.match.
-play_match`). Matches reset with seeds ``seeds[k]``, so match k's kick-off is that of
+play_match`). An entry of ``actors`` may instead be a fixed opponent (a
+:class:`~baselines.league.match.CallableTeam`, e.g. a scripted bot): one policy per
+(match, player) from its factory, acting on that player's observation, nothing recorded.
+Matches reset with seeds ``seeds[k]``, so match k's kick-off is that of
 ``parallel_env().reset(seed=seeds[k])``.
 
 All matches of a batch share the time limit and so end together; one that ends earlier (a
@@ -23,7 +26,7 @@ from typing import Any
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from baselines.league.match import match_result
+from baselines.league.match import CallableTeam, match_result
 from baselines.mpo.actor import Actor
 from baselines.mpo.config import ENV_REWARD, MPOConfig
 from baselines.mpo.networks import map_obs
@@ -63,19 +66,40 @@ class _Rows:
         return map_obs(batch, lambda x: x[self.matches, self.players])
 
 
+class _FixedRows:
+    """The (match, player) rows a fixed opponent acts for: one policy per row, no replay."""
+
+    def __init__(self, team: CallableTeam, matches: np.ndarray, players: np.ndarray,
+                 sides: np.ndarray) -> None:
+        self.matches, self.players, self.sides = matches, players, sides
+        self.policies = [team.make_policy() for _ in matches]
+        for policy in self.policies:
+            reset = getattr(policy, "reset", None)
+            if callable(reset):
+                reset()
+
+    def act(self, batch: Any) -> np.ndarray:
+        obs = map_obs(batch, lambda x: x[self.matches, self.players])
+        return np.stack([np.asarray(policy(map_obs(obs, itemgetter(j))), np.float32)
+                         for j, policy in enumerate(self.policies)])
+
+
 def _proprio(decoder: Any, obs: dict[str, np.ndarray]) -> np.ndarray:
     """Decoder inputs (num_envs * num_agents, P) from (num_envs, num_agents, ...) arrays."""
     return np.concatenate([v.reshape(v.shape[0] * v.shape[1], -1)
                            for v in (obs[k] for k in decoder.proprio_keys)], axis=-1)
 
 
-def play_training_matches(envs: Any, actors: Sequence[Actor], configs: Sequence[MPOConfig],
+def play_training_matches(envs: Any, actors: Sequence[Actor | CallableTeam],
+                          configs: Sequence[MPOConfig | None],
                           pairs: Sequence[tuple[int, int]], seeds: Sequence[int],
                           decoder: Any = None, deterministic: bool = False
                           ) -> list[MatchReport]:
     """Plays ``len(pairs)`` recorded matches in ``envs`` (a ``FootballSelfPlayVectorEnv`` of
     that many matches, autoreset disabled); ``decoder`` (an ``NPMPDecoder``) maps the
-    agents' latent actions to joint controls."""
+    agents' latent actions to joint controls. Fixed opponents (``CallableTeam`` entries of
+    ``actors``, config None) act in the env's own action space, so not with a decoder; their
+    side of a report has no sequences and no channel returns."""
     n, num_agents = envs.num_envs, envs.num_agents
     if len(pairs) != n or len(seeds) != n:
         raise ValueError(f"{n} matches in the vector env, got {len(pairs)} pairs and "
@@ -83,13 +107,22 @@ def play_training_matches(envs: Any, actors: Sequence[Actor], configs: Sequence[
     if AutoresetMode(envs.autoreset_mode) != AutoresetMode.DISABLED:
         raise ValueError("play_training_matches needs a vector env with autoreset disabled")
     team_size = num_agents // 2
-    groups = []
+    groups, fixed = [], []
     for g, (actor, config) in enumerate(zip(actors, configs, strict=True)):
         rows = [(k, p, int(p >= team_size)) for k, pair in enumerate(pairs)
                 for p in range(num_agents) if pair[int(p >= team_size)] == g]
-        if rows:
-            m, p, s = (np.asarray(c) for c in zip(*rows))
+        if not rows:
+            continue
+        m, p, s = (np.asarray(c) for c in zip(*rows))
+        if isinstance(actor, CallableTeam):
+            if decoder is not None:
+                raise ValueError("fixed opponents act in the env's action space; they cannot "
+                                 "play through an NPMP decoder")
+            fixed.append(_FixedRows(actor, m, p, s))
+        else:
             groups.append(_Rows(actor, config, m, p, s))
+    if not groups:
+        raise ValueError("play_training_matches needs a learning agent in at least one match")
     obs, _ = envs.reset(seed=[int(s) for s in seeds])
     sinks: list[tuple[list, list]] = [([], []) for _ in range(n)]
     active, steps = np.ones(n, bool), np.zeros(n, int)
@@ -103,6 +136,8 @@ def play_training_matches(envs: Any, actors: Sequence[Actor], configs: Sequence[
                 actions = np.zeros((n, num_agents, out.env_action.shape[-1]), np.float32)
             actions[rows.matches, rows.players] = out.env_action
             acted.append((row_obs, out))
+        for opponent in fixed:
+            actions[opponent.matches, opponent.players] = opponent.act(obs)
         controls = actions if decoder is None else decoder(
             _proprio(decoder, obs),
             actions.reshape(n * num_agents, -1)).reshape(n, num_agents, -1)
@@ -137,9 +172,10 @@ def play_training_matches(envs: Any, actors: Sequence[Actor], configs: Sequence[
     for k in range(n):
         returns: tuple[list[float], list[float]] = ([], [])
         for side in (0, 1):
-            per_player = [rows.returns[(rows.matches == k) & (rows.sides == side)]
-                          for rows in groups]
-            returns[side].extend(np.concatenate(per_player).mean(0).tolist())
+            per_player = np.concatenate([rows.returns[(rows.matches == k) & (rows.sides == side)]
+                                         for rows in groups])
+            if len(per_player):
+                returns[side].extend(per_player.mean(0).tolist())
         result, score = outcomes[k]
         reports.append(MatchReport(result, score, int(steps[k]), sinks[k],
                                    (team_size * int(steps[k]),) * 2, returns))

@@ -53,12 +53,21 @@ class MatchWorker:
         actor.load_policy(spec["weights"])
         return actor, config
 
+    def _player(self, spec: dict[str, Any], seed: int) -> tuple[Any, MPOConfig | None]:
+        """A learning agent's actor and config from its policy spec, or for a fixed opponent
+        (``{"opponent": name}``, e.g. a scripted bot) its team of clones and None."""
+        if "opponent" in spec:
+            return evaluator_team(spec["opponent"], self.eval_env, seed=seed), None
+        return self._actor(spec, seed)
+
     def train_matches(self, specs: Sequence[dict[str, Any]], pairs: Sequence[tuple[int, int]],
                       seeds: Sequence[int]) -> list[MatchReport]:
         """Recorded matches between agents ``pairs[k] = (home, away)`` (indices into the
         policy ``specs``) with sampled actions, match k reset with ``seeds[k]``, all at once
         (``baselines.league.batch``: one vector env, one batched call per agent and step);
-        agent i acts with one actor seeded ``2 * seeds[0] + i``."""
+        agent i acts with one actor seeded ``2 * seeds[0] + i``. A spec
+        ``{"opponent": name}`` is a fixed opponent (``evaluator_team(name)``) whose side is
+        played but not recorded."""
         if self.training_envs_fn is None:
             raise RuntimeError("this MatchWorker has no training_envs_fn: it plays "
                                "evaluation matches only")
@@ -66,7 +75,7 @@ class MatchWorker:
         if n not in self._training_envs:
             self._training_envs[n] = self.training_envs_fn(n)
         envs, decoder = self._training_envs[n]
-        actors, configs = zip(*(self._actor(spec, 2 * int(seeds[0]) + i)
+        actors, configs = zip(*(self._player(spec, 2 * int(seeds[0]) + i)
                                 for i, spec in enumerate(specs)), strict=True)
         return play_training_matches(envs, actors, configs, pairs, seeds, decoder)
 

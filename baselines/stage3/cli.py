@@ -47,6 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--past-opponents", type=float, default=None,
                    help="share of training matches against frozen earlier agents "
                         "(fictitious self-play; not in the paper: default 0)")
+    p.add_argument("--bot-opponents", type=float, default=None,
+                   help="share of training matches against --training-bots (not in the "
+                        "paper: default 0); those leave the evaluator pool")
+    p.add_argument("--training-bots", nargs="*", default=None,
+                   help="built-in evaluators trained against, e.g. chaser_shooter defender")
     p.add_argument("--channel-settings", type=json.loads, default=None, metavar="JSON",
                    help="starting alpha / gamma of named reward channels, replacing the "
                         "preset's, e.g. '{\"velocity_ball_to_goal\": {\"gamma\": 0.9}}'")
@@ -79,6 +84,8 @@ def config_from_args(args: argparse.Namespace) -> Any:
         "matches_per_worker": args.matches_per_worker,
         "train_time_limit": args.train_seconds, "eval_time_limit": args.eval_seconds,
         "past_opponents": args.past_opponents, "channel_settings": args.channel_settings,
+        "bot_opponents": args.bot_opponents,
+        "training_bots": tuple(args.training_bots) if args.training_bots is not None else None,
         "evaluators": tuple(args.evaluators) if args.evaluators is not None else None,
         "decoder": args.decoder, "priors": tuple(args.priors) if args.priors else None,
         "regularise_to": args.regularise_to, "generation": args.generation, "seed": args.seed,

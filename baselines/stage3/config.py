@@ -68,6 +68,13 @@ class Stage3Config:
     # the evaluator pool.
     past_opponents: float = 0.0
     max_past_opponents: int = 16  # the most recent are kept
+    # Share of training matches whose away team is one of ``training_bots`` (built-in
+    # evaluators: scripted bots, ``random``, shipped teams), drawn uniformly; drawn after
+    # and taking precedence over ``past_opponents``. Not in the paper (0 there). Like past
+    # opponents they only train the home side and stay out of the payoff matrix; being
+    # trained against, they leave the held-out evaluator pool (an error if named there).
+    bot_opponents: float = 0.0
+    training_bots: tuple[str, ...] = ()
 
     # --- League bookkeeping.
     payoff_decay: float = 0.99  # per recorded match
@@ -101,6 +108,26 @@ class Stage3Config:
         if not 0.0 <= self.past_opponents <= 1.0:
             raise ValueError(f"past_opponents is a share of the training matches, in [0, 1]; "
                              f"got {self.past_opponents!r}")
+        self.training_bots = tuple(self.training_bots)
+        if not 0.0 <= self.bot_opponents <= 1.0:
+            raise ValueError(f"bot_opponents is a share of the training matches, in [0, 1]; "
+                             f"got {self.bot_opponents!r}")
+        if self.bot_opponents > 0 and not self.training_bots:
+            raise ValueError("bot_opponents > 0 needs training_bots (e.g. ['chaser_shooter', "
+                             "'defender'])")
+        if self.training_bots:
+            from baselines.league.evaluators import available_evaluators
+
+            known = available_evaluators(self.walker, self.team_size)
+            unknown = [b for b in self.training_bots if b not in known]
+            if unknown:
+                raise ValueError(f"training_bots {unknown} are not built-in evaluators for "
+                                 f"walker {self.walker!r} in teams of {self.team_size}; "
+                                 f"choose from {known}")
+            shared = sorted(set(self.training_bots) & set(self.evaluators))
+            if shared:
+                raise ValueError(f"{shared} are both training_bots and evaluators; the "
+                                 "evaluator pool is held out (never trained against)")
         if self.population < 2:
             raise ValueError("PBT needs a population of at least 2 agents")
         if self.walker not in ("boxhead", "humanoid"):

@@ -179,7 +179,8 @@ class Stage3Run:
         self.workers = [self._new_worker(k) for k in range(max(1, num_workers))]
         self.payoff = PayoffTable(config.population, config.payoff_decay)
         self.elo = EloTable(config.elo_k, anchors=["random"])
-        pool = config.evaluators or available_evaluators(config.walker, config.team_size)
+        pool = config.evaluators or [e for e in available_evaluators(
+            config.walker, config.team_size) if e not in config.training_bots]
         self.pool: dict[str, str] = {n: n for n in pool}
         self.counters = {"env_steps": 0, "matches": 0, "rounds": 0, "steps_since_evolution": 0,
                          "evaluations": 0, "last_eval_steps": -1, "elapsed_s": 0.0,
@@ -303,17 +304,33 @@ class Stage3Run:
         name = top_k(self.elo.ratings, self.names, 1)[0][0]
         return self._freeze(name, "best_agent.safetensors")
 
+    def _bot_index(self, b: int) -> int:
+        """The pair index of ``training_bots[b]`` (after every possible past opponent's)."""
+        return self.config.population + self.config.max_past_opponents + b
+
     def _pairs(self, n: int) -> list[tuple[int, int]]:
         """``n`` training pairs (home, away): agents uniformly with replacement (Sec. 4.1);
         with ``past_opponents``, that share of the away teams are frozen earlier agents,
-        numbered ``population + i`` for ``self.past[i]``."""
+        numbered ``population + i`` for ``self.past[i]``; then with ``bot_opponents``, that
+        share are training bots, numbered by :meth:`_bot_index`."""
         cfg = self.config
         pairs = [sample_pair(cfg.population, self.rng) for _ in range(n)]
         if cfg.past_opponents > 0 and self.past:
             past = self.rng.random(n) < cfg.past_opponents
             pairs = [(i, cfg.population + int(self.rng.integers(len(self.past))) if p else j)
                      for (i, j), p in zip(pairs, past)]
+        if cfg.bot_opponents > 0:
+            bot = self.rng.random(n) < cfg.bot_opponents
+            pairs = [(i, self._bot_index(int(self.rng.integers(len(cfg.training_bots))))
+                      if b else j) for (i, j), b in zip(pairs, bot)]
         return pairs
+
+    def _opponent_spec(self, k: int) -> dict[str, Any]:
+        """The policy spec of non-member ``k``: a past opponent's or a training bot's."""
+        first_bot = self._bot_index(0)
+        if k >= first_bot:
+            return {"opponent": self.config.training_bots[k - first_bot]}
+        return self._past_specs[k - self.config.population]
 
     def play_round(self) -> None:
         c, cfg = self.counters, self.config
@@ -323,8 +340,7 @@ class Stage3Run:
         players = sorted({k for pair in pairs for k in pair})
         involved = [k for k in players if k < cfg.population]
         specs = dict(zip(involved, self._map_agents([(k, "policy_spec", ()) for k in involved])))
-        specs.update({k: self._past_specs[k - cfg.population] for k in players
-                      if k >= cfg.population})
+        specs.update({k: self._opponent_spec(k) for k in players if k >= cfg.population})
         seeds = [cfg.seed * 1_000_003 + c["matches"] + m for m in range(len(pairs))]
         calls = []
         for w in range(len(self.workers)):
@@ -361,6 +377,12 @@ class Stage3Run:
                 row[key] = float(np.mean(vals))
         for ch, value in zip(self.mpo.channels, np.mean(channel_returns, axis=0)):
             row[f"return/{ch.name}"] = round(float(value), 5)
+        against_bots = [rep for (_, j), rep in zip(pairs, reports) if j >= self._bot_index(0)]
+        if against_bots:  # the home agents' mean result and goal difference against them
+            row["bot_matches"] = len(against_bots)
+            row["result_vs_bots"] = round(float(np.mean([r.result for r in against_bots])), 4)
+            row["goal_diff_vs_bots"] = round(float(np.mean(
+                [r.score[0] - r.score[1] for r in against_bots])), 4)
         self.logs["metrics"].append(row)
         if self.tb is not None:
             for key, value in row.items():

@@ -16,7 +16,8 @@ from gymnasium.vector import AutoresetMode
 import football_env
 from baselines.league.agent import AgentTeam, LeagueAgent
 from baselines.league.batch import play_training_matches
-from baselines.league.match import play_match
+from baselines.league.evaluators import evaluator_team
+from baselines.league.match import CallableTeam, play_match
 from baselines.mpo.football import FOOTBALL_CHANNELS, football_observation_spec
 from baselines.mpo.presets import smoke_config
 from football_env.vector import FootballSelfPlayVectorEnv
@@ -42,17 +43,23 @@ def _two_agents():
     return env, _constant_mean([a0, a1])
 
 
-def _compare_with_play_match(env, agents, pairs, seeds, reports):
+def _compare_with_play_match(env, players, pairs, seeds, reports):
+    """``players[k]``: a LeagueAgent (recorded) or a fixed CallableTeam (not recorded)."""
     for (i, j), seed, report in zip(pairs, seeds, reports):
         sinks = ([], [])
-        teams = [AgentTeam(agents[k].actor, agents[k].config, sinks[s].append,
+        teams = [players[k] if isinstance(players[k], CallableTeam) else
+                 AgentTeam(players[k].actor, players[k].config, sinks[s].append,
                            deterministic=True) for s, k in enumerate((i, j))]
+        learning = [s for s in (0, 1) if isinstance(teams[s], AgentTeam)]
         out = play_match(env, teams[0], teams[1], seed=seed,
-                         observers=[teams[0].observe, teams[1].observe])
+                         observers=[teams[s].observe for s in learning])
         assert (report.result, report.score, report.steps) == (out.result, out.score,
                                                                out.steps)
-        assert report.env_steps == (teams[0].steps, teams[1].steps)
         for side in (0, 1):
+            if side not in learning:
+                assert report.sequences[side] == [] and report.channel_returns[side] == []
+                continue
+            assert report.env_steps[side] == teams[side].steps
             np.testing.assert_allclose(report.channel_returns[side],
                                        teams[side].channel_returns.mean(0), rtol=1e-6)
             assert len(report.sequences[side]) == len(sinks[side]) > 0
@@ -76,6 +83,23 @@ def test_batched_matches_equal_one_play_match_each():
                                     deterministic=True)
     envs.close()
     _compare_with_play_match(env, agents, pairs, seeds, reports)
+
+
+def test_fixed_opponents_play_their_rows_and_record_nothing():
+    """A scripted bot as a training opponent (``Stage3Config.bot_opponents``): each of its
+    (match, player) rows acts like the bot in ``play_match``, on that player's observation,
+    and only the learning side is recorded."""
+    _, agents = _two_agents()
+    env = football_env.parallel_env(**KWARGS)
+    chaser = evaluator_team("chaser", env)
+    players = [*agents, chaser]
+    pairs, seeds = [(0, 2), (1, 2), (1, 0)], [5, 6, 7]
+    envs = FootballSelfPlayVectorEnv(3, autoreset_mode=AutoresetMode.DISABLED, **KWARGS)
+    reports = play_training_matches(envs, [agents[0].actor, agents[1].actor, chaser],
+                                    [agents[0].config, agents[1].config, None], pairs, seeds,
+                                    deterministic=True)
+    envs.close()
+    _compare_with_play_match(env, players, pairs, seeds, reports)
 
 
 def test_batched_latent_matches_decode_like_the_latent_wrapper():

@@ -214,3 +214,37 @@ def test_cli_flags_override_the_preset():
     with pytest.raises(ValueError, match="does not use"):
         config_from_args(build_parser().parse_args(
             ["--workdir", "x", "--channel-settings", '{"territory": {"alpha": 1.0}}']))
+
+
+def test_bot_opponents_train_the_home_side_and_leave_the_evaluator_pool(tmp_path):
+    """With ``bot_opponents=1`` every training match is against a training bot: no payoff
+    is recorded, only the home agent learns, the metrics log the results against the bots,
+    and the bots are not in the held-out evaluator pool."""
+    torch.set_num_threads(1)
+    cfg = _config(bot_opponents=1.0, training_bots=("chaser", "defender"), max_env_steps=60,
+                  matches_per_worker=2)
+    run = Stage3Run(cfg, tmp_path, show_progress=False)
+    assert "random" in run.pool and not {"chaser", "defender"} & set(run.pool)
+    run.run()
+    run.close()
+    assert run.payoff.matches == 0
+    assert sum(a.env_steps for a in run.agents) == run.counters["env_steps"] // 2 > 0
+    first_bot = run._bot_index(0)
+    pairs = run._pairs(64)
+    assert all(i < cfg.population and j in (first_bot, first_bot + 1) for i, j in pairs)
+    assert {j for _, j in pairs} == {first_bot, first_bot + 1}  # both bots drawn
+    metrics = _rows(tmp_path / "metrics.csv")
+    assert all(int(r["bot_matches"]) == 2 and -1 <= float(r["result_vs_bots"]) <= 1
+               for r in metrics)
+    assert {r["player"] for r in _rows(tmp_path / "elo.csv")}.isdisjoint({"chaser", "defender"})
+
+
+def test_bot_opponents_are_checked():
+    with pytest.raises(ValueError, match="needs training_bots"):
+        tiny(bot_opponents=0.5)
+    with pytest.raises(ValueError, match="bot_opponents is a share"):
+        tiny(bot_opponents=2.0, training_bots=("chaser",))
+    with pytest.raises(ValueError, match="not built-in evaluators"):
+        tiny(bot_opponents=0.5, training_bots=("goalie",))
+    with pytest.raises(ValueError, match="held out"):
+        tiny(bot_opponents=0.5, training_bots=("chaser",), evaluators=("random", "chaser"))
