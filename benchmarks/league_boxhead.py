@@ -99,13 +99,18 @@ def policy_means(spec: str) -> dict[str, list[float]]:
         env.close()
 
 
-def training_flags(train_seconds: float | None, past_opponents: float | None) -> list[str]:
+def training_flags(train_seconds: float | None, past_opponents: float | None,
+                   bot_opponents: float | None = None,
+                   training_bots: list[str] | None = None) -> list[str]:
     """The stage3 flags of the run's settings beyond the preset's."""
     flags = []
     if train_seconds is not None:
         flags += ["--train-seconds", f"{train_seconds:g}"]
     if past_opponents is not None:
         flags += ["--past-opponents", f"{past_opponents:g}"]
+    if bot_opponents is not None:
+        flags += ["--bot-opponents", f"{bot_opponents:g}", "--training-bots",
+                  *(training_bots or ())]
     return flags
 
 
@@ -142,14 +147,19 @@ def main() -> None:
                    help="training match length (stage3 --train-seconds; default the preset's)")
     p.add_argument("--past-opponents", type=float, default=None,
                    help="stage3 --past-opponents (share of matches against frozen past agents)")
+    p.add_argument("--bot-opponents", type=float, default=None,
+                   help="stage3 --bot-opponents (share of matches against --training-bots)")
+    p.add_argument("--training-bots", nargs="*", default=None,
+                   help="stage3 --training-bots (e.g. chaser_shooter defender)")
     p.add_argument("--ship", action="store_true",
                    help="copy the top agent into football_env/data (league_boxhead)")
     args = p.parse_args()
     if not args.no_train:
         cmd = [sys.executable, "-m", "baselines.stage3", "--walker", "boxhead",
                "--population", "4", "--minutes", str(args.minutes), "--workdir",
-               str(args.workdir), "--no-progress", *training_flags(args.train_seconds,
-                                                                   args.past_opponents)]
+               str(args.workdir), "--no-progress",
+               *training_flags(args.train_seconds, args.past_opponents, args.bot_opponents,
+                               args.training_bots)]
         if (args.workdir / "league.json").exists():
             cmd.append("--resume")
         subprocess.run(cmd, check=True)
@@ -173,7 +183,9 @@ def main() -> None:
                             f"--minutes {report['summary']['elapsed_s'] / 60:.0f} "
                             f"--workdir {args.workdir}",
                             *training_flags(saved["train_time_limit"],
-                                            saved.get("past_opponents") or None)])
+                                            saved.get("past_opponents") or None,
+                                            saved.get("bot_opponents") or None,
+                                            saved.get("training_bots"))])
         print("shipped", ship(args.workdir, report, command))
 
 
