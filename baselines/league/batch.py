@@ -72,11 +72,7 @@ class _FixedRows:
     def __init__(self, team: CallableTeam, matches: np.ndarray, players: np.ndarray,
                  sides: np.ndarray) -> None:
         self.matches, self.players, self.sides = matches, players, sides
-        self.policies = [team.make_policy() for _ in matches]
-        for policy in self.policies:
-            reset = getattr(policy, "reset", None)
-            if callable(reset):
-                reset()
+        self.policies = [team.new_policy() for _ in matches]
 
     def act(self, batch: Any) -> np.ndarray:
         obs = map_obs(batch, lambda x: x[self.matches, self.players])

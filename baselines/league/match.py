@@ -41,12 +41,16 @@ class CallableTeam:
         self.make_policy, self.name = make_policy, name
         self._policies: dict[str, PlayerPolicy] = {}
 
+    def new_policy(self) -> PlayerPolicy:
+        """One fresh clone, reset for a kick-off."""
+        policy = self.make_policy()
+        reset = getattr(policy, "reset", None)
+        if callable(reset):
+            reset()
+        return policy
+
     def reset(self, players: Sequence[str]) -> None:
-        self._policies = {p: self.make_policy() for p in players}
-        for policy in self._policies.values():
-            reset = getattr(policy, "reset", None)
-            if callable(reset):
-                reset()
+        self._policies = {p: self.new_policy() for p in players}
 
     def __call__(self, observations: Mapping[str, Any]) -> dict[str, np.ndarray]:
         return {p: np.asarray(self._policies[p](o), np.float32) for p, o in observations.items()}
