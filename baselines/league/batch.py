@@ -48,34 +48,40 @@ class MatchReport:
     channel_returns: tuple[list[float], list[float]] = field(default=([], []))
 
 
-class _Rows:
+class _RowSet:
+    """(match, player) rows of a (num_envs, num_agents, ...) batch."""
+
+    def __init__(self, matches: np.ndarray, players: np.ndarray) -> None:
+        self.matches, self.players = matches, players
+
+    def take(self, batch: Any) -> Any:
+        """These rows of a (num_envs, num_agents, ...) array or dict of them."""
+        return map_obs(batch, lambda x: x[self.matches, self.players])
+
+
+class _Rows(_RowSet):
     """The (match, player) rows one agent acts for."""
 
     def __init__(self, actor: Actor, config: MPOConfig, matches: np.ndarray,
                  players: np.ndarray, sides: np.ndarray) -> None:
-        self.actor, self.config = actor, config
-        self.matches, self.players, self.sides = matches, players, sides
+        super().__init__(matches, players)
+        self.actor, self.config, self.sides = actor, config, sides
         self.state = actor.initial_state(len(matches))
         self.adders = [SequenceAdder(config.stored_length, config.sequence_period)
                        for _ in matches]
         self.returns = np.zeros((len(matches), config.num_channels))
         self.keys = tuple(channel_key(c.name) for c in config.channels if c.name != ENV_REWARD)
 
-    def take(self, batch: Any) -> Any:
-        """This agent's rows of a (num_envs, num_agents, ...) array or dict of them."""
-        return map_obs(batch, lambda x: x[self.matches, self.players])
 
-
-class _FixedRows:
+class _FixedRows(_RowSet):
     """The (match, player) rows a fixed opponent acts for: one policy per row, no replay."""
 
-    def __init__(self, team: CallableTeam, matches: np.ndarray, players: np.ndarray,
-                 sides: np.ndarray) -> None:
-        self.matches, self.players, self.sides = matches, players, sides
+    def __init__(self, team: CallableTeam, matches: np.ndarray, players: np.ndarray) -> None:
+        super().__init__(matches, players)
         self.policies = [team.new_policy() for _ in matches]
 
     def act(self, batch: Any) -> np.ndarray:
-        obs = map_obs(batch, lambda x: x[self.matches, self.players])
+        obs = self.take(batch)
         return np.stack([np.asarray(policy(map_obs(obs, itemgetter(j))), np.float32)
                          for j, policy in enumerate(self.policies)])
 
@@ -114,7 +120,7 @@ def play_training_matches(envs: Any, actors: Sequence[Actor | CallableTeam],
             if decoder is not None:
                 raise ValueError("fixed opponents act in the env's action space; they cannot "
                                  "play through an NPMP decoder")
-            fixed.append(_FixedRows(actor, m, p, s))
+            fixed.append(_FixedRows(actor, m, p))
         else:
             groups.append(_Rows(actor, config, m, p, s))
     if not groups:

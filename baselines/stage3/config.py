@@ -105,13 +105,11 @@ class Stage3Config:
                              f"{self.matches_per_worker!r}")
         if self.ablation not in ABLATIONS:
             raise ValueError(f"unknown ablation {self.ablation!r}; choose from {list(ABLATIONS)}")
-        if not 0.0 <= self.past_opponents <= 1.0:
-            raise ValueError(f"past_opponents is a share of the training matches, in [0, 1]; "
-                             f"got {self.past_opponents!r}")
+        for share in ("past_opponents", "bot_opponents"):
+            if not 0.0 <= getattr(self, share) <= 1.0:
+                raise ValueError(f"{share} is a share of the training matches, in [0, 1]; "
+                                 f"got {getattr(self, share)!r}")
         self.training_bots = tuple(self.training_bots)
-        if not 0.0 <= self.bot_opponents <= 1.0:
-            raise ValueError(f"bot_opponents is a share of the training matches, in [0, 1]; "
-                             f"got {self.bot_opponents!r}")
         if self.bot_opponents > 0 and not self.training_bots:
             raise ValueError("bot_opponents > 0 needs training_bots (e.g. ['chaser_shooter', "
                              "'defender'])")
