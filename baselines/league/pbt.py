@@ -139,13 +139,16 @@ class PBTConfig:
 
 def football_hyper_specs(channels: Sequence[Any], num_priors: int = 0,
                          mutation_scale: float = 0.2,
-                         lr_range: tuple[float, float] = (1e-4, 1e-3)) -> tuple[HyperSpec, ...]:
+                         lr_range: tuple[float, float] = (1e-4, 1e-3),
+                         lambda_range: tuple[float, float] = (1e-3, 1e-1)
+                         ) -> tuple[HyperSpec, ...]:
     """``theta^h`` of Sec. 3.4: per-channel alpha and gamma, beta_1..k, lambda, learning rates.
 
     Channels are ``baselines.mpo.RewardChannel``; each alpha starts within a factor 2 of the
     channel's default and each gamma within a factor 2 of its horizon; both learning rates
-    start log-uniform in ``lr_range``. The paper tunes these by PBT without publishing the
-    distributions; the ranges here are this project's choice.
+    start log-uniform in ``lr_range``, the prior-KL weight lambda in ``lambda_range``. The
+    paper tunes these by PBT without publishing the distributions; the ranges here are this
+    project's choice.
     """
     lr_low, lr_high = lr_range
     specs: list[HyperSpec] = []
@@ -160,7 +163,7 @@ def football_hyper_specs(channels: Sequence[Any], num_priors: int = 0,
     for i in range(num_priors):
         specs.append(HyperSpec(f"beta/{i}", 0.5, 2.0, 1e-3, 1e3, "log", mutation_scale))
     if num_priors:
-        specs.append(HyperSpec("lambda", 1e-3, 1e-1, 1e-5, 10.0, "log", mutation_scale))
+        specs.append(HyperSpec("lambda", *lambda_range, 1e-5, 10.0, "log", mutation_scale))
     for name in ("policy_lr", "critic_lr"):
         specs.append(HyperSpec(name, lr_low, lr_high, 1e-5, 1e-2, "log", mutation_scale))
     return tuple(specs)

@@ -61,7 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="NPMP decoder (Stage 1) to act in its latent space (humanoid)")
     p.add_argument("--priors", nargs="*", default=None, help="drill prior files from Stage 2")
     p.add_argument("--regularise-to", default=None,
-                   help="snapshot of the best 1st-generation agent to regularise toward")
+                   help="policy file to regularise toward: the best 1st-generation agent, "
+                        "or a teacher prior (python -m baselines.stage3.teacher)")
+    p.add_argument("--prior-lambda", type=float, nargs=2, default=None, metavar=("LOW", "HIGH"),
+                   help="initial range of the prior-KL weight lambda (log-uniform; PBT "
+                        "mutates it; default 1e-3 1e-1)")
     p.add_argument("--generation", type=int, default=None, help="generation number (logged)")
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--backend", choices=("local", "ray"), default="local",
@@ -89,6 +93,7 @@ def config_from_args(args: argparse.Namespace) -> Any:
         "evaluators": tuple(args.evaluators) if args.evaluators is not None else None,
         "decoder": args.decoder, "priors": tuple(args.priors) if args.priors else None,
         "regularise_to": args.regularise_to, "generation": args.generation, "seed": args.seed,
+        "prior_lambda_range": tuple(args.prior_lambda) if args.prior_lambda else None,
     }.items() if v is not None}
     return PRESETS["tiny" if args.tiny else args.preset](**overrides)
 

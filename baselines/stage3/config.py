@@ -96,7 +96,8 @@ class Stage3Config:
     # --- Priors and generations (Sec. 3.4, 4.1).
     decoder: str | None = None  # NPMP decoder file: act in its latent space (humanoid)
     priors: tuple[str, ...] = ()  # drill prior files from Stage 2
-    regularise_to: str | None = None  # snapshot of the best 1st-generation agent
+    regularise_to: str | None = None  # snapshot of the best 1st-generation agent, or a teacher
+    prior_lambda_range: tuple[float, float] = (1e-3, 1e-1)  # initial prior-KL weight lambda
     generation: int = 1
 
     def __post_init__(self) -> None:
@@ -133,6 +134,11 @@ class Stage3Config:
         self.evaluators = tuple(self.evaluators)
         self.priors = tuple(self.priors)
         self.lr_range = (float(self.lr_range[0]), float(self.lr_range[1]))
+        low, high = (float(x) for x in self.prior_lambda_range)
+        if not 1e-5 <= low <= high <= 10.0:
+            raise ValueError(f"prior_lambda_range must be 1e-5 <= low <= high <= 10, got "
+                             f"{self.prior_lambda_range!r}")
+        self.prior_lambda_range = (low, high)
         names = {c.name for c in ABLATIONS[self.ablation]["channels"]}
         unknown = sorted(set(self.channel_settings) - names)
         if unknown:
@@ -161,7 +167,8 @@ class Stage3Config:
 
     def pbt(self) -> PBTConfig:
         return PBTConfig(specs=football_hyper_specs(self.channels, self.num_priors(),
-                                                    self.mutation_scale, self.lr_range),
+                                                    self.mutation_scale, self.lr_range,
+                                                    self.prior_lambda_range),
                          eligible_steps=self.eligible_steps, crossover_rate=self.crossover_rate,
                          mutation_rate=self.mutation_rate)
 
