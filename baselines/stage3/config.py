@@ -123,10 +123,11 @@ class Stage3Config:
                 raise ValueError(f"training_bots {unknown} are not built-in evaluators for "
                                  f"walker {self.walker!r} in teams of {self.team_size}; "
                                  f"choose from {known}")
-            shared = sorted(set(self.training_bots) & set(self.evaluators))
-            if shared:
-                raise ValueError(f"{shared} are both training_bots and evaluators; the "
-                                 "evaluator pool is held out (never trained against)")
+        shared = sorted(self.shaping_policies() & set(self.evaluators))
+        if shared:
+            raise ValueError(f"{shared} shape training (training_bots, or the teacher of "
+                             "regularise_to) and cannot be evaluators: the evaluator pool is "
+                             "held out (never trained against)")
         if self.population < 2:
             raise ValueError("PBT needs a population of at least 2 agents")
         if self.walker not in ("boxhead", "humanoid"):
@@ -157,6 +158,13 @@ class Stage3Config:
         return tuple(dataclasses.replace(c, **{k: float(v) for k, v in
                                                self.channel_settings.get(c.name, {}).items()})
                      for c in ABLATIONS[self.ablation]["channels"])
+
+    def shaping_policies(self) -> set[str]:
+        """Built-in policies training is shaped by, kept out of the evaluator pool: the
+        training bots and the teacher a ``regularise_to`` teacher prior was distilled from."""
+        from baselines.stage3.teacher import teacher_of
+
+        return {*self.training_bots, *filter(None, [teacher_of(self.regularise_to)])}
 
     @property
     def use_priors(self) -> bool:

@@ -12,7 +12,7 @@ for the expert: it plays football matches (its actions sampled with Gaussian noi
 policy on the football observation is fitted to N(teacher action, std) by the same KL as
 Stage 2's distillation (``baselines.stage2.distill``). The file is an exported policy
 (``baselines.policy``) that ``--regularise-to`` loads as one more prior. A teacher shapes the
-agents, so it should leave the evaluator pool (pass ``--evaluators`` without it).
+agents, so it leaves the evaluator pool (``Stage3Config.shaping_policies``).
 """
 
 from __future__ import annotations
@@ -23,12 +23,15 @@ import sys
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from baselines.stage2.config import DistillConfig
-from baselines.stage2.distill import DistillData, distill
-from baselines.stage3.config import Stage3Config
+
+if TYPE_CHECKING:
+    from baselines.stage2.distill import DistillData
+    from baselines.stage3.config import Stage3Config
 
 ROLE = "teacher_prior"
 
@@ -56,6 +59,7 @@ def collect_teacher(teacher: str, opponents: Sequence[str], config: Stage3Config
     2011), so the prior learns the teacher's answer where its own mistakes lead."""
     from baselines.league.evaluators import evaluator_team
     from baselines.league.match import team_players
+    from baselines.stage2.distill import DistillData
     from baselines.stage3.train import make_env
 
     if not opponents:
@@ -103,6 +107,7 @@ def distill_teacher(teacher: str, out: str | Path, config: Stage3Config,
     ``dagger_rounds`` times adds ``matches`` more with the prior acting (teacher-labelled)
     and distils again on all states; returns the file's metadata."""
     from baselines.policy import export_policy, policy_paths
+    from baselines.stage2.distill import DistillData, distill
     from baselines.stage3.train import make_env
 
     dcfg = distill_config or DistillConfig()

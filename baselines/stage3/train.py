@@ -61,7 +61,6 @@ from baselines.mpo.config import MPOConfig
 from baselines.mpo.football import football_observation_spec
 from baselines.mpo.networks import PolicyNetwork
 from baselines.stage3.config import Stage3Config
-from baselines.stage3.teacher import teacher_of
 
 LEAGUE_FILE = "league.json"
 CONFIG_FILE = "config.json"
@@ -180,12 +179,7 @@ class Stage3Run:
         self.workers = [self._new_worker(k) for k in range(max(1, num_workers))]
         self.payoff = PayoffTable(config.population, config.payoff_decay)
         self.elo = EloTable(config.elo_k, anchors=["random"])
-        # Held out: the bots trained against and a teacher prior's teacher never evaluate.
-        shaping = {*config.training_bots, *filter(None, [teacher_of(config.regularise_to)])}
-        if shaping & set(config.evaluators):
-            raise ValueError(f"{sorted(shaping & set(config.evaluators))} shape training "
-                             "(training bots or the teacher of --regularise-to) and cannot "
-                             "be evaluators: the evaluator pool is held out")
+        shaping = config.shaping_policies()  # held out of the default pool
         pool = config.evaluators or [e for e in available_evaluators(
             config.walker, config.team_size) if e not in shaping]
         self.pool: dict[str, str] = {n: n for n in pool}

@@ -73,7 +73,6 @@ def test_stage3_regularises_toward_a_teacher_and_holds_it_out(teacher_file, tmp_
     assert len(run.agents[0].learner.priors) == 1
     run.close()
     with pytest.raises(ValueError, match="held out"):
-        Stage3Run(_config(regularise_to=str(teacher_file), evaluators=("chaser_shooter",)),
-                  tmp_path / "other", show_progress=False)
+        _config(regularise_to=str(teacher_file), evaluators=("chaser_shooter",))
     with pytest.raises(ValueError, match="prior_lambda_range"):
         tiny(prior_lambda_range=(1.0, 0.1))
