@@ -5,10 +5,11 @@
 
 **Not in the paper.** The paper's football agents are regularised toward drill priors
 distilled from RL drill experts (Sec. 3.3-3.4) and, in the second generation, toward the best
-first-generation agent. For BoxHead on 2 CPUs, where no drill expert learns to shoot in the
-time (docs/stage2.md), a scripted bot (``football_env.bots``) or a shipped team can stand in
-for the expert: it plays football matches (its actions sampled with Gaussian noise of
-``std``, as Stage 2 samples its experts, so the states cover its mistakes), and a Gaussian
+first-generation agent. For BoxHead on 2 CPUs, where only the follow drill has a trained
+expert (docs/stage2.md) and random play scores no goal in the shoot drill, a scripted bot
+(``football_env.bots``) or a shipped team can stand in for the expert: it plays football
+matches (its actions sampled with Gaussian noise of ``std``, as Stage 2 samples its
+experts, so the states cover its mistakes), and a Gaussian
 policy on the football observation is fitted to N(teacher action, std) by the same KL as
 Stage 2's distillation (``baselines.stage2.distill``). The file is an exported policy
 (``baselines.policy``) that ``--regularise-to`` loads as one more prior. A teacher shapes the
@@ -79,7 +80,8 @@ def collect_teacher(teacher: str, opponents: Sequence[str], config: Stage3Config
         theirs = evaluator_team(opponents[m % len(opponents)], env, seed + 100_000 + m)
         observations, _ = env.reset(seed=seed + m)
         ours.reset(players[side])
-        acting.reset(players[side])
+        if actor:
+            acting.reset(players[side])
         theirs.reset(players[1 - side])
         while env.agents:
             mine = {p: observations[p] for p in players[side]}
