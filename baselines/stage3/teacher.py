@@ -72,21 +72,20 @@ def collect_teacher(teacher: str, opponents: Sequence[str], config: Stage3Config
     keys = list(env.observation_space(env.possible_agents[0]).spaces)
     rows: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     targets: list[np.ndarray] = []
+    players = (team_players(env, 0), team_players(env, 1))
     for m in range(matches):
         side = m % 2
-        players = (team_players(env, 0), team_players(env, 1))
         ours = evaluator_team(teacher, env, seed + m)
-        acting = evaluator_team(actor, env, seed + m) if actor else ours
+        acting = evaluator_team(actor, env, seed + m) if actor else None
         theirs = evaluator_team(opponents[m % len(opponents)], env, seed + 100_000 + m)
         observations, _ = env.reset(seed=seed + m)
-        ours.reset(players[side])
-        if actor:
-            acting.reset(players[side])
-        theirs.reset(players[1 - side])
+        for team, who in ((ours, side), (acting, side), (theirs, 1 - side)):
+            if team is not None:
+                team.reset(players[who])
         while env.agents:
             mine = {p: observations[p] for p in players[side]}
             labels = ours(mine)
-            actions = acting(mine) if actor else dict(labels)
+            actions = acting(mine) if acting else dict(labels)
             for p, action in actions.items():
                 for k in keys:
                     rows[k].append(np.asarray(observations[p][k], np.float32))
@@ -96,7 +95,7 @@ def collect_teacher(teacher: str, opponents: Sequence[str], config: Stage3Config
             actions.update(theirs({p: observations[p] for p in players[1 - side]}))
             observations, *_ = env.step(actions)
     env.close()
-    mean = np.stack(targets).astype(np.float32)
+    mean = np.stack(targets)
     return DistillData({k: np.stack(v) for k, v in rows.items()}, mean,
                        np.full_like(mean, std))
 
