@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from baselines.league.elo import EloTable, elo_update, expected_score, top_k
+from baselines.league.elo import EloTable, elo_update, expected_score, fit_elo, top_k
 
 
 def test_expected_score_and_update_match_the_textbook_formula():
@@ -32,3 +34,28 @@ def test_anchored_players_keep_their_rating_and_winners_rise():
 def test_top_k_orders_by_rating():
     ratings = {"a": 1000.0, "b": 1200.0, "c": 900.0, "d": 1100.0, "random": 5000.0}
     assert top_k(ratings, ["a", "b", "c", "d"]) == [("b", 1200.0), ("d", 1100.0), ("a", 1000.0)]
+
+
+def test_fit_elo_recovers_hand_solved_ratings():
+    # 3 wins, 1 loss: E = 0.75 -> a is 400 log10(3) above the anchor; draws count half.
+    fit = fit_elo([("a", "random", 3, 0, 1)], prior_sd=None)
+    assert fit["random"] == 1000.0
+    assert fit["a"] == pytest.approx(1000 + 400 * math.log10(3), abs=0.5)
+    fit = fit_elo([("a", "random", 2, 2, 0)], prior_sd=None)
+    assert fit["a"] == pytest.approx(1000 + 400 * math.log10(3), abs=0.5)
+    # A chain: b is 3:1 over random, a is 3:1 over b -> differences add up.
+    fit = fit_elo([("b", "random", 30, 0, 10), ("a", "b", 30, 0, 10)], prior_sd=None)
+    assert fit["a"] - fit["b"] == pytest.approx(fit["b"] - 1000, abs=0.5)
+    # The order of the series does not matter (unlike online updates).
+    rows = [("a", "random", 5, 3, 2), ("a", "chaser", 1, 6, 3), ("chaser", "random", 4, 4, 2)]
+    assert fit_elo(rows) == pytest.approx(fit_elo(rows[::-1]))
+
+
+def test_fit_elo_prior_keeps_unbeaten_players_finite_and_refuses_bad_counts():
+    fit = fit_elo([("a", "random", 8, 0, 0)])
+    assert 1000 < fit["a"] < 2000
+    assert fit_elo([("a", "random", 8, 0, 0)], prior_sd=100)["a"] < fit["a"]
+    with pytest.raises(ValueError, match="non-negative"):
+        fit_elo([("a", "random", -1, 0, 0)])
+    with pytest.raises(ValueError, match="at least one"):
+        fit_elo([])
