@@ -1,8 +1,13 @@
 """Learning evidence for Stage 3 on BoxHead (issue 12): train a population, then measure.
 
-1. Trains (or resumes) ``python -m baselines.stage3 --walker boxhead --population 4`` in
-   ``--workdir`` for ``--minutes`` (skip with ``--no-train``); Elo vs the evaluator pool over
-   training is in ``WORKDIR/elo.csv`` / ``elo.png``.
+1. Builds a teacher prior (``python -m baselines.stage3.teacher``: the ``--teacher`` bot,
+   default ``chaser_shooter``, distilled with one DAgger round into ``WORKDIR_teacher``;
+   ``--teacher none`` skips it) and trains (or resumes) ``python -m baselines.stage3 --walker
+   boxhead --population 4`` in ``--workdir`` for ``--minutes`` regularised toward it with the
+   twelfth run's settings (``RECIPE``; flags after ``--`` go to stage3 last and override
+   them; skip training with ``--no-train``). Elo vs the evaluator pool over training is in
+   ``WORKDIR/elo.csv`` / ``elo.png``; ``benchmarks/league_curve.py`` rates the frozen top
+   agents afterwards with paper-length matches.
 2. Plays the run's top agent (``best_agent.json``) and, as the baseline, the ``random``
    evaluator against each opponent (``random``, ``chaser``) for ``--matches`` matches of
    ``--seconds`` (the paper's 90 s; sides alternate), records every match
@@ -14,14 +19,15 @@
 3. Reports where the top agent's means lie (share outside the action box and their spread
    over states, per dimension; ``baselines.policy.diagnostics``).
 
-    python benchmarks/league_boxhead.py --workdir runs/league_boxhead --minutes 90 \
-        [--train-seconds 45 --past-opponents 0.5]
+    python benchmarks/league_boxhead.py --workdir runs/league_boxhead --minutes 88
+    python benchmarks/league_boxhead.py --workdir runs/lb_local --minutes 88 -- --backend local
     python benchmarks/league_boxhead.py --workdir runs/league_boxhead --no-train --matches 64
 
 Writes ``WORKDIR/benchmark.json``; ``--jobs 2`` plays the four series in two processes.
 ``--ship`` copies the measured top agent into the package as ``football_env/data/
 league_boxhead.json|safetensors`` (the ``league_boxhead`` policy and evaluator) with its
-provenance (command, run summary, code version, these measurements).
+provenance (the commands that trained it, from ``WORKDIR/commands.txt`` and the teacher
+prior's metadata; run summary, code version, these measurements).
 """
 
 from __future__ import annotations
@@ -40,6 +46,13 @@ import numpy as np
 
 #: Behaviour statistics reported per series (``baselines.analysis.registry`` keys).
 STATISTICS = ("possession", "ball_to_goal_velocity", "ball_control", "close_to_ball", "speed")
+
+#: The teacher prior of the eleventh and twelfth runs (docs/league.md, "Teacher priors").
+TEACHER_FLAGS = ["--matches", "80", "--opponents", "random", "chaser_shooter", "defender",
+                 "--distill-steps", "4000", "--seeds", "0", "1", "--dagger-rounds", "1"]
+#: The twelfth run's stage3 settings beyond the boxhead preset (docs/league.md).
+RECIPE = ["--prior-lambda", "0.1", "1.0", "--past-opponents", "0.5", "--eval-seconds", "90",
+          "--eval-matches", "8", "--eval-every", "120000", "--backend", "ray", "--workers", "2"]
 
 
 def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 0
@@ -99,31 +112,22 @@ def policy_means(spec: str) -> dict[str, list[float]]:
         env.close()
 
 
-def training_flags(train_seconds: float | None, past_opponents: float | None,
-                   bot_opponents: float | None = None,
-                   training_bots: list[str] | None = None) -> list[str]:
-    """The stage3 flags of the run's settings beyond the preset's."""
-    flags = []
-    if train_seconds is not None:
-        flags += ["--train-seconds", f"{train_seconds:g}"]
-    if past_opponents is not None:
-        flags += ["--past-opponents", f"{past_opponents:g}"]
-    if bot_opponents is not None:
-        flags += ["--bot-opponents", f"{bot_opponents:g}", "--training-bots",
-                  *(training_bots or ())]
-    return flags
-
-
-def ship(workdir: Path, report: dict[str, Any], command: str) -> Path:
+def ship(workdir: Path, report: dict[str, Any]) -> Path:
     """Copies ``workdir``'s best agent into ``football_env/data`` with its provenance."""
     import football_env
     from baselines.common.files import write_json
     from baselines.common.provenance import code_version
+    from baselines.stage3.cli import recorded_commands
 
     out = Path(football_env.__file__).parent / "data" / "league_boxhead"
     out.parent.mkdir(exist_ok=True)
     meta = json.loads((workdir / "best_agent.json").read_text())
-    meta["provenance"] = {"command": command, "env_steps": meta.get("env_steps"),
+    commands = recorded_commands(workdir)
+    prior = json.loads((workdir / "config.json").read_text()).get("regularise_to")
+    if prior and Path(prior).with_suffix(".json").exists():
+        teacher = json.loads(Path(prior).with_suffix(".json").read_text()).get("command")
+        commands = [teacher, *commands] if teacher else commands
+    meta["provenance"] = {"command": " && ".join(commands), "env_steps": meta.get("env_steps"),
                           "elo": meta.get("elo"), "code_version": code_version(),
                           "run": report["summary"],
                           "benchmark": {k: v for k, v in report.items() if k != "summary"}}
@@ -132,6 +136,22 @@ def ship(workdir: Path, report: dict[str, Any], command: str) -> Path:
     for suffix in (".json", ".safetensors"):
         out.with_suffix(suffix).chmod(0o644)  # package data: readable by everyone
     return out.with_suffix(".json")
+
+
+def train(workdir: Path, minutes: float, teacher: str, extra: list[str]) -> None:
+    """The teacher prior (unless ``teacher`` is ``none`` or its file exists), then stage3
+    with ``RECIPE`` and ``extra`` (resumed when ``workdir`` holds a run)."""
+    cmd = [sys.executable, "-m", "baselines.stage3", "--walker", "boxhead", "--population",
+           "4", "--minutes", str(minutes), "--workdir", str(workdir), "--no-progress", *RECIPE]
+    if teacher != "none":
+        prior = workdir.with_name(workdir.name + "_teacher")
+        if not prior.with_suffix(".safetensors").exists():
+            subprocess.run([sys.executable, "-m", "baselines.stage3.teacher", "--teacher",
+                            teacher, "--out", str(prior), *TEACHER_FLAGS], check=True)
+        cmd += ["--regularise-to", str(prior.with_suffix(".safetensors"))]
+    if (workdir / "league.json").exists():
+        cmd.append("--resume")
+    subprocess.run([*cmd, *extra], check=True)
 
 
 def main() -> None:
@@ -143,26 +163,16 @@ def main() -> None:
     p.add_argument("--matches", type=int, default=64)
     p.add_argument("--seconds", type=float, default=90.0, help="match length (paper: 90 s)")
     p.add_argument("--jobs", type=int, default=1, help="processes playing the series")
-    p.add_argument("--train-seconds", type=float, default=None,
-                   help="training match length (stage3 --train-seconds; default the preset's)")
-    p.add_argument("--past-opponents", type=float, default=None,
-                   help="stage3 --past-opponents (share of matches against frozen past agents)")
-    p.add_argument("--bot-opponents", type=float, default=None,
-                   help="stage3 --bot-opponents (share of matches against --training-bots)")
-    p.add_argument("--training-bots", nargs="*", default=None,
-                   help="stage3 --training-bots (e.g. chaser_shooter defender)")
+    p.add_argument("--teacher", default="chaser_shooter",
+                   help="registered policy distilled into the teacher prior ('none': no prior)")
     p.add_argument("--ship", action="store_true",
                    help="copy the top agent into football_env/data (league_boxhead)")
+    p.add_argument("stage3_args", nargs=argparse.REMAINDER,
+                   help="after --: more python -m baselines.stage3 flags (override RECIPE)")
     args = p.parse_args()
     if not args.no_train:
-        cmd = [sys.executable, "-m", "baselines.stage3", "--walker", "boxhead",
-               "--population", "4", "--minutes", str(args.minutes), "--workdir",
-               str(args.workdir), "--no-progress",
-               *training_flags(args.train_seconds, args.past_opponents, args.bot_opponents,
-                               args.training_bots)]
-        if (args.workdir / "league.json").exists():
-            cmd.append("--resume")
-        subprocess.run(cmd, check=True)
+        train(args.workdir, args.minutes, args.teacher,
+              [a for a in args.stage3_args if a != "--"])
     best = str(args.workdir / "best_agent.json")
     report: dict[str, Any] = {"summary": json.loads((args.workdir / "summary.json").read_text())}
     series = [(f"{who}_vs_{opponent}", spec, opponent)
@@ -178,15 +188,7 @@ def main() -> None:
     print("best_agent_means", json.dumps(report["best_agent_means"]), flush=True)
     (args.workdir / "benchmark.json").write_text(json.dumps(report, indent=1))
     if args.ship:
-        saved = json.loads((args.workdir / "config.json").read_text())
-        command = " ".join(["python -m baselines.stage3 --walker boxhead --population 4 "
-                            f"--minutes {report['summary']['elapsed_s'] / 60:.0f} "
-                            f"--workdir {args.workdir}",
-                            *training_flags(saved["train_time_limit"],
-                                            saved.get("past_opponents") or None,
-                                            saved.get("bot_opponents") or None,
-                                            saved.get("training_bots"))])
-        print("shipped", ship(args.workdir, report, command))
+        print("shipped", ship(args.workdir, report))
 
 
 if __name__ == "__main__":

@@ -14,9 +14,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
 from typing import Any
 
 from baselines.stage3.config import ABLATIONS, PRESETS
+
+#: The file in a run's workdir listing the commands that trained it.
+COMMANDS_FILE = "commands.txt"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -98,17 +105,36 @@ def config_from_args(args: argparse.Namespace) -> Any:
     return PRESETS["tiny" if args.tiny else args.preset](**overrides)
 
 
+def record_command(workdir: str | Path, argv: list[str]) -> None:
+    """Appends this invocation to ``workdir/commands.txt`` (UTC time, tab, the command):
+    the run's provenance, resumes included (``benchmarks/league_boxhead.py --ship``)."""
+    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    with (Path(workdir) / COMMANDS_FILE).open("a") as f:
+        f.write(f"{stamp}\tpython -m baselines.stage3 {shlex.join(argv)}\n")
+
+
+def recorded_commands(workdir: str | Path) -> list[str]:
+    """The commands ``record_command`` wrote for ``workdir``, oldest first."""
+    path = Path(workdir) / COMMANDS_FILE
+    if not path.exists():
+        raise FileNotFoundError(f"{path} not found: the run was not started by this version "
+                                "of python -m baselines.stage3")
+    return [line.split("\t", 1)[1] for line in path.read_text().splitlines() if "\t" in line]
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     from baselines.common.extras import require
 
     require("torch", "to train Stage 3")
     from baselines.stage3.train import Stage3Run
 
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     config = config_from_args(args)
     run = Stage3Run(config, args.workdir, resume=args.resume, backend=args.backend,
                     num_workers=args.workers, ray_address=args.ray_address,
                     show_progress=not args.no_progress)
+    record_command(args.workdir, argv)
     try:
         summary = run.run()
     finally:

@@ -248,3 +248,17 @@ def test_bot_opponents_are_checked():
         tiny(bot_opponents=0.5, training_bots=("goalie",))
     with pytest.raises(ValueError, match="held out"):
         tiny(bot_opponents=0.5, training_bots=("chaser",), evaluators=("random", "chaser"))
+
+
+def test_each_invocation_is_recorded_in_the_workdir(tmp_path):
+    from baselines.stage3.cli import record_command, recorded_commands
+
+    with pytest.raises(FileNotFoundError, match="commands.txt"):
+        recorded_commands(tmp_path)
+    record_command(tmp_path, ["--workdir", str(tmp_path), "--channel-settings",
+                              '{"scoring": {"alpha": 3}}'])
+    record_command(tmp_path, ["--workdir", str(tmp_path), "--resume"])
+    first, resumed = recorded_commands(tmp_path)
+    assert first.startswith("python -m baselines.stage3 --workdir")
+    assert "'{\"scoring\": {\"alpha\": 3}}'" in first  # quoted: the line runs as written
+    assert resumed.endswith("--resume")
