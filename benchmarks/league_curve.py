@@ -29,7 +29,6 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from itertools import combinations
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -37,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from league_boxhead import measure  # noqa: E402
 
 from baselines.league.elo import Series, fit_elo  # noqa: E402
+from baselines.league.plots import plot_rated_snapshots  # noqa: E402
 
 
 def frozen_agents(workdir: Path) -> list[tuple[int, Path]]:
@@ -67,28 +67,6 @@ def bootstrap(series: list[Series], draws: int, seed: int = 0) -> dict[str, np.n
         for name, rating in fit_elo(resampled).items():
             fits.setdefault(name, []).append(rating)
     return {name: np.asarray(v) for name, v in fits.items()}
-
-
-def plot(points: list[dict[str, Any]], lines: dict[str, float], path: Path) -> None:
-    """Elo of the frozen agents over env steps with intervals; evaluators as lines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    xs = [p["env_steps"] for p in points]
-    ys = np.array([p["elo"] for p in points])
-    err = np.array([[p["elo"] - p["low"], p["high"] - p["elo"]] for p in points]).T
-    ax.errorbar(xs, ys, yerr=err, fmt="-o", color="k", capsize=3, label="top agent (frozen)")
-    for k, (name, rating) in enumerate(sorted(lines.items(), key=lambda x: x[1])):
-        ax.axhline(rating, linestyle="--", color=f"C{k}", label=f"{name} ({rating:.0f})")
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("Elo (random = 1000)")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def main() -> None:
@@ -140,7 +118,7 @@ def main() -> None:
     (args.workdir / "curve.json").write_text(json.dumps(
         {"matches": args.matches, "seconds": args.seconds, "series": series,
          "points": points, "ratings": lines}, indent=1))
-    plot(points, lines, args.workdir / "curve.png")
+    plot_rated_snapshots(points, lines, args.workdir / "curve.png")
     for point in points:
         print(f"{point['env_steps']:>9} {point['elo']:7.1f} [{point['low']:.1f}, "
               f"{point['high']:.1f}]")

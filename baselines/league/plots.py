@@ -60,3 +60,24 @@ def plot_elo(rows: Sequence[Mapping[str, object]], path: str | Path) -> None:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=100)
     plt.close(fig)
+
+
+def plot_rated_snapshots(points: Sequence[Mapping[str, float]], lines: Mapping[str, float],
+                         path: str | Path) -> None:
+    """Elo of frozen agents over env steps (``points``: ``env_steps``, ``elo``, ``low``,
+    ``high``) with their intervals; other players' ratings (``lines``) as horizontal lines."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ys = np.array([p["elo"] for p in points])
+    err = np.array([[p["elo"] - p["low"], p["high"] - p["elo"]] for p in points]).T
+    ax.errorbar([p["env_steps"] for p in points], ys, yerr=err, fmt="-o", color="k",
+                capsize=3, label="top agent (frozen)")
+    for k, (name, rating) in enumerate(sorted(lines.items(), key=lambda x: x[1])):
+        ax.axhline(rating, linestyle="--", color=f"C{k}", label=f"{name} ({rating:.0f})")
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("Elo (random = 1000)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
+    plt.close(fig)

@@ -59,3 +59,12 @@ def test_fit_elo_prior_keeps_unbeaten_players_finite_and_refuses_bad_counts():
         fit_elo([("a", "random", -1, 0, 0)])
     with pytest.raises(ValueError, match="at least one"):
         fit_elo([])
+
+
+def test_rated_snapshots_plot_to_a_png(tmp_path):
+    from baselines.league.plots import plot_rated_snapshots
+
+    points = [{"env_steps": s, "elo": e, "low": e - 30, "high": e + 30}
+              for s, e in ((0, 1000.0), (1000, 1080.0))]
+    plot_rated_snapshots(points, {"random": 1000.0, "chaser": 990.0}, tmp_path / "curve.png")
+    assert (tmp_path / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
