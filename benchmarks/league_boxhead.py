@@ -112,8 +112,9 @@ def policy_means(spec: str) -> dict[str, list[float]]:
         env.close()
 
 
-def ship(workdir: Path, report: dict[str, Any]) -> Path:
-    """Copies ``workdir``'s best agent into ``football_env/data`` with its provenance."""
+def ship(workdir: Path, report: dict[str, Any], agent: Path | None = None) -> Path:
+    """Copies ``workdir``'s best agent (or the frozen ``agent`` file of the run) into
+    ``football_env/data`` with its provenance."""
     import football_env
     from baselines.common.files import write_json
     from baselines.common.provenance import code_version
@@ -121,7 +122,8 @@ def ship(workdir: Path, report: dict[str, Any]) -> Path:
 
     out = Path(football_env.__file__).parent / "data" / "league_boxhead"
     out.parent.mkdir(exist_ok=True)
-    meta = json.loads((workdir / "best_agent.json").read_text())
+    agent = workdir / "best_agent.json" if agent is None else agent.with_suffix(".json")
+    meta = json.loads(agent.read_text())
     commands = recorded_commands(workdir)
     prior = json.loads((workdir / "config.json").read_text()).get("regularise_to")
     if prior and Path(prior).with_suffix(".json").exists():
@@ -131,7 +133,7 @@ def ship(workdir: Path, report: dict[str, Any]) -> Path:
                           "elo": meta.get("elo"), "code_version": code_version(),
                           "run": report["summary"],
                           "benchmark": {k: v for k, v in report.items() if k != "summary"}}
-    shutil.copyfile(workdir / "best_agent.safetensors", out.with_suffix(".safetensors"))
+    shutil.copyfile(agent.with_suffix(".safetensors"), out.with_suffix(".safetensors"))
     write_json(out.with_suffix(".json"), meta)
     for suffix in (".json", ".safetensors"):
         out.with_suffix(suffix).chmod(0o644)  # package data: readable by everyone
@@ -165,6 +167,9 @@ def main() -> None:
     p.add_argument("--jobs", type=int, default=1, help="processes playing the series")
     p.add_argument("--teacher", default="chaser_shooter",
                    help="registered policy distilled into the teacher prior ('none': no prior)")
+    p.add_argument("--agent", type=Path, default=None,
+                   help="measure (and ship) this frozen agent of the run, e.g. "
+                        "WORKDIR/past/past_6.json (default: WORKDIR/best_agent.json)")
     p.add_argument("--ship", action="store_true",
                    help="copy the top agent into football_env/data (league_boxhead)")
     p.add_argument("stage3_args", nargs=argparse.REMAINDER,
@@ -173,7 +178,7 @@ def main() -> None:
     if not args.no_train:
         train(args.workdir, args.minutes, args.teacher,
               [a for a in args.stage3_args if a != "--"])
-    best = str(args.workdir / "best_agent.json")
+    best = str(args.agent or args.workdir / "best_agent.json")
     report: dict[str, Any] = {"summary": json.loads((args.workdir / "summary.json").read_text())}
     series = [(f"{who}_vs_{opponent}", spec, opponent)
               for who, spec in (("best_agent", best), ("random", "random"))
@@ -188,7 +193,7 @@ def main() -> None:
     print("best_agent_means", json.dumps(report["best_agent_means"]), flush=True)
     (args.workdir / "benchmark.json").write_text(json.dumps(report, indent=1))
     if args.ship:
-        print("shipped", ship(args.workdir, report))
+        print("shipped", ship(args.workdir, report, args.agent))
 
 
 if __name__ == "__main__":
