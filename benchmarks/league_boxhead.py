@@ -8,9 +8,10 @@
    them; skip training with ``--no-train``). Elo vs the evaluator pool over training is in
    ``WORKDIR/elo.csv`` / ``elo.png``; ``benchmarks/league_curve.py`` rates the frozen top
    agents afterwards with paper-length matches.
-2. Plays the run's top agent (``best_agent.json``) and, as the baseline, the ``random``
-   evaluator against each opponent (``random``, ``chaser``) for ``--matches`` matches of
-   ``--seconds`` (the paper's 90 s; sides alternate), records every match
+2. Plays the run's top agent (``best_agent.json``, or a frozen agent named by ``--agent``)
+   and, as the baseline, the ``random`` evaluator against each opponent (``random``,
+   ``chaser``) for ``--matches`` matches of ``--seconds`` (the paper's 90 s; sides
+   alternate), records every match
    (``baselines.analysis.RecordingWrapper``) and reports the mean goal difference with a
    95 % interval (Student t on the per-match differences) and the team's behaviour
    statistics from ``baselines.analysis`` (possession, ball-to-goal velocity, ball control,
@@ -176,8 +177,8 @@ def main() -> None:
                    help="after --: more python -m baselines.stage3 flags (override RECIPE)")
     args = p.parse_args()
     if not args.no_train:
-        train(args.workdir, args.minutes, args.teacher,
-              [a for a in args.stage3_args if a != "--"])
+        extra = args.stage3_args
+        train(args.workdir, args.minutes, args.teacher, extra[extra[:1] == ["--"]:])
     best = str(args.agent or args.workdir / "best_agent.json")
     report: dict[str, Any] = {"summary": json.loads((args.workdir / "summary.json").read_text())}
     series = [(f"{who}_vs_{opponent}", spec, opponent)
