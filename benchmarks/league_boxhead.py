@@ -4,7 +4,7 @@
    default ``chaser_shooter``, distilled with one DAgger round into ``WORKDIR_teacher``;
    ``--teacher none`` skips it) and trains (or resumes) ``python -m baselines.stage3 --walker
    boxhead --population 4`` in ``--workdir`` for ``--minutes`` regularised toward it with the
-   twelfth run's settings (``RECIPE``; flags after ``--`` go to stage3 last and override
+   thirteenth run's settings (``RECIPE``; flags after ``--`` go to stage3 last and override
    them; skip training with ``--no-train``). Elo vs the evaluator pool over training is in
    ``WORKDIR/elo.csv`` / ``elo.png``; ``benchmarks/league_curve.py`` rates the frozen top
    agents afterwards with paper-length matches.
@@ -20,8 +20,8 @@
 3. Reports where the top agent's means lie (share outside the action box and their spread
    over states, per dimension; ``baselines.policy.diagnostics``).
 
-    python benchmarks/league_boxhead.py --workdir runs/league_boxhead --minutes 88
-    python benchmarks/league_boxhead.py --workdir runs/lb_local --minutes 88 -- --backend local
+    python benchmarks/league_boxhead.py --workdir runs/league_boxhead --minutes 86
+    python benchmarks/league_boxhead.py --workdir runs/lb_local --minutes 86 -- --backend local
     python benchmarks/league_boxhead.py --workdir runs/league_boxhead --no-train --matches 64
 
 Writes ``WORKDIR/benchmark.json``; ``--jobs 2`` plays the four series in two processes.
@@ -48,11 +48,11 @@ import numpy as np
 #: Behaviour statistics reported per series (``baselines.analysis.registry`` keys).
 STATISTICS = ("possession", "ball_to_goal_velocity", "ball_control", "close_to_ball", "speed")
 
-#: The teacher prior of the eleventh and twelfth runs (docs/league.md, "Teacher priors").
+#: The teacher prior of the eleventh to thirteenth runs (docs/league.md, "Teacher priors").
 TEACHER_FLAGS = ["--matches", "80", "--opponents", "random", "chaser_shooter", "defender",
                  "--distill-steps", "4000", "--seeds", "0", "1", "--dagger-rounds", "1"]
-#: The twelfth run's stage3 settings beyond the boxhead preset (docs/league.md).
-RECIPE = ["--prior-lambda", "0.1", "1.0", "--past-opponents", "0.5", "--eval-seconds", "90",
+#: The thirteenth run's stage3 settings beyond the boxhead preset (docs/league.md).
+RECIPE = ["--prior-lambda", "0.2", "0.5", "--past-opponents", "0.5", "--eval-seconds", "90",
           "--eval-matches", "8", "--eval-every", "120000", "--backend", "ray", "--workers", "2"]
 
 
@@ -161,7 +161,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--workdir", type=Path, default=Path("runs/league_boxhead"))
-    p.add_argument("--minutes", type=float, default=90.0)
+    p.add_argument("--minutes", type=float, default=86.0,
+                   help="training budget; the final Elo round follows (86: ~89 min in all)")
     p.add_argument("--no-train", action="store_true")
     p.add_argument("--matches", type=int, default=64)
     p.add_argument("--seconds", type=float, default=90.0, help="match length (paper: 90 s)")

@@ -8,8 +8,10 @@ every file meets the same seeds), plays the opponents against each other so that
 ratings are measured too, and fits Elo by maximum likelihood over all series at once
 (``baselines.league.elo.fit_elo``; ``random`` = 1000, the paper's anchor). Intervals are the
 2.5-97.5 % percentiles of refits on series resampled from their win / draw / loss shares
-(parametric bootstrap). ``--reference NAME=SPEC`` adds other policies (a teacher prior, a
-shipped team) on the same scale, drawn as horizontal lines.
+(parametric bootstrap); on the same refits, the last agent's rating minus the first's and
+minus the best one's (``rise``: did the run's gain hold?). ``--reference NAME=SPEC`` adds
+other policies (a teacher prior, a shipped team) on the same scale, drawn as horizontal
+lines.
 
 The in-run ``elo.csv`` is online Elo (K = 16) over the round's few short matches; this is
 the paper's Sec. 4.2 measurement done after the fact on the frozen agents.
@@ -69,6 +71,19 @@ def bootstrap(series: list[Series], draws: int, seed: int = 0) -> dict[str, np.n
     return {name: np.asarray(v) for name, v in fits.items()}
 
 
+def rise(points: list[dict], spread: dict[str, np.ndarray]) -> dict[str, list[float]]:
+    """The last frozen agent's rating minus the first's and minus the best's (by point
+    estimate), each as [mean, 2.5 %, 97.5 %] over the same bootstrap refits (paired, so
+    tighter than comparing two intervals)."""
+    first, last = points[0]["player"], points[-1]["player"]
+    peak = max(points, key=lambda point: point["elo"])["player"]
+    out = {}
+    for key, other in (("last_minus_first", first), ("last_minus_best", peak)):
+        d = spread[last] - spread[other]
+        out[key] = [float(np.mean(d)), *(float(x) for x in np.percentile(d, [2.5, 97.5]))]
+    return out
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -111,18 +126,21 @@ def main() -> None:
                **{f"goal_diff/{o}": goal_diff[(name, o)] for o in args.opponents}}
               for name in agents]
     lines = {name: fit[name] for name in [*args.opponents, *references]}
+    change = rise(points, spread)
     with (args.workdir / "curve.csv").open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(points[0]))
         writer.writeheader()
         writer.writerows(points)
     (args.workdir / "curve.json").write_text(json.dumps(
         {"matches": args.matches, "seconds": args.seconds, "series": series,
-         "points": points, "ratings": lines}, indent=1))
+         "points": points, "ratings": lines, "rise": change}, indent=1))
     plot_rated_snapshots(points, lines, args.workdir / "curve.png")
     for point in points:
         print(f"{point['env_steps']:>9} {point['elo']:7.1f} [{point['low']:.1f}, "
               f"{point['high']:.1f}]")
     print({k: round(v, 1) for k, v in lines.items()})
+    for key, (mean, low, high) in change.items():
+        print(f"{key}: {mean:+.1f} [{low:+.1f}, {high:+.1f}]")
 
 
 if __name__ == "__main__":
