@@ -20,6 +20,13 @@ def _pyplot():
     return plt
 
 
+def _save(fig, path: str | Path) -> None:
+    """Writes ``fig`` to ``path`` atomically (a reader never sees half a PNG) and closes it."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
+    _pyplot().close(fig)
+
+
 def plot_payoff(payoff: np.ndarray, names: Sequence[str], path: str | Path,
                 title: str = "Payoff (win rate of row vs column)") -> None:
     plt = _pyplot()
@@ -34,9 +41,7 @@ def plot_payoff(payoff: np.ndarray, names: Sequence[str], path: str | Path,
     fig.colorbar(im, ax=ax)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_elo(rows: Sequence[Mapping[str, object]], path: str | Path) -> None:
@@ -57,9 +62,7 @@ def plot_elo(rows: Sequence[Mapping[str, object]], path: str | Path) -> None:
     ax.set_ylabel("Elo (random = 1000)")
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_rated_snapshots(points: Sequence[Mapping[str, float]], lines: Mapping[str, float],
@@ -78,6 +81,4 @@ def plot_rated_snapshots(points: Sequence[Mapping[str, float]], lines: Mapping[s
     ax.set_ylabel("Elo (random = 1000)")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100)
-    plt.close(fig)
+    _save(fig, path)
