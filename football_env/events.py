@@ -36,6 +36,11 @@ class ContactTracker:
         self.fallen = np.zeros(n, dtype=bool)
         self._steps_clear = np.full(n, constants.FALLEN_RECOVERY_STEPS, dtype=np.int64)
         self._ball_near = True
+        self._ball_geom = scene.ball_geom
+        self._geom_player = scene.geom_player.tolist()
+        #: geom -> its player where it is an upper-body geom (falls), else -1
+        self._upper_body_player = np.where(scene.geom_upper_body, scene.geom_player,
+                                           -1).tolist()
 
     def reset(self) -> None:
         """Everyone upright at a kick-off (the touches of the current step are kept)."""
@@ -48,26 +53,25 @@ class ContactTracker:
         s = self.scene
         self.touch[:] = False
         if ball_near is None:
-            ball_near = bool(balls_within_reach(s.data.xpos[s.root_body][None],
-                                                s.ball_pos()[None])[0])
+            ball_near = balls_within_reach(s.data.xpos[s.root_body][None], s.ball_pos()[None])[0]
         self._ball_near = ball_near
 
-    def _contacts(self) -> np.ndarray | None:
-        d = self.scene.data
-        return d.contact.geom[: d.ncon] if d.ncon else None
-
     def after_substep(self) -> None:
-        """Reads the ball contacts of the substep just simulated."""
+        """Reads the ball contacts of the substep just simulated. Plain Python over the
+        contact pairs: between physics substeps NumPy's per-call cost dominates (a
+        handful of small array operations took 2.5x as long as this loop, interleaved
+        with the physics)."""
         if not self._ball_near:
             return
-        g = self._contacts()
-        if g is None:
+        d = self.scene.data
+        n = d.ncon
+        if not n:
             return
-        s = self.scene
-        other = g[:, ::-1][g == s.ball_geom]  # the geom in contact with the ball
-        if other.size:
-            owners = s.geom_player[other]
-            self.touch[owners[owners >= 0]] = True
+        ball, owner = self._ball_geom, self._geom_player
+        for a, b in d.contact.geom[:n].tolist():
+            other = b if a == ball else a if b == ball else -1
+            if other >= 0 and owner[other] >= 0:
+                self.touch[owner[other]] = True
 
     def step_physics(self, on_substep: Callable[[], None] | None = None,
                      ball_near: bool | None = None, finish: bool = True) -> bool:
@@ -95,27 +99,34 @@ class ContactTracker:
         end_steps([self])
 
 
-def balls_within_reach(root_xpos: np.ndarray, ball: np.ndarray) -> np.ndarray:
-    """(M,) whether some player's root (M, n, 3) is within ``TOUCH_RANGE`` of the ball (M, 3)."""
-    offsets = root_xpos - ball[:, None]
-    return (np.einsum("mnd,mnd->mn", offsets, offsets) < TOUCH_RANGE ** 2).any(axis=1)
+def balls_within_reach(root_xpos: np.ndarray, ball: np.ndarray) -> list[bool]:
+    """(M,) whether some player's root (M, n, 3) is within ``TOUCH_RANGE`` of the ball (M, 3).
+
+    Contact bookkeeping runs on every control step (and ``after_substep`` on every substep)
+    over a few players and a few dozen contacts, sizes at which plain Python loops cost a
+    fraction of the NumPy calls they replace (whose fixed cost dominates right after the
+    physics, with cold caches)."""
+    reach = TOUCH_RANGE ** 2
+    near = []
+    for roots, (bx, by, bz) in zip(root_xpos.tolist(), ball.tolist()):
+        near.append(any((x - bx) * (x - bx) + (y - by) * (y - by) + (z - bz) * (z - bz) < reach
+                        for x, y, z in roots))
+    return near
 
 
 def end_steps(trackers: Sequence[ContactTracker]) -> None:
     """``ContactTracker.end_step`` of M matches on replicas of one scene, in one pass:
     the upper-body ground contacts of each after its control step, then the fallen flags."""
     s = trackers[0].scene
-    datas = [t.scene.data for t in trackers]
-    geoms = [d.contact.geom[: d.ncon] for d in datas]
+    ground_geom, upper_owner = s.ground_geom, trackers[0]._upper_body_player
     ground = np.zeros((len(trackers), s.num_players), dtype=bool)
-    g = geoms[0] if len(geoms) == 1 else np.concatenate(geoms)
-    if len(g):
-        hit = g == s.ground_geom
-        body = g[:, ::-1][hit]  # the geoms touching the ground, contact by contact
-        upper = s.geom_upper_body[body]
-        rows = (0 if len(geoms) == 1 else
-                np.repeat(np.arange(len(geoms)), [len(x) for x in geoms])[hit.nonzero()[0]][upper])
-        ground[rows, s.geom_player[body[upper]]] = True
+    for row, t in zip(ground, trackers):
+        d = t.scene.data
+        for a, b in d.contact.geom[: d.ncon].tolist():
+            player = upper_owner[b] if a == ground_geom else (
+                upper_owner[a] if b == ground_geom else -1)
+            if player >= 0:
+                row[player] = True
     steps = np.where(ground, 0, stack_rows([t._steps_clear for t in trackers]) + 1)
     fallen = ground | (stack_rows([t.fallen for t in trackers])
                        & (steps < constants.FALLEN_RECOVERY_STEPS))

@@ -340,10 +340,12 @@ class FootballGame:
 
     def observe(self) -> dict[str, np.ndarray]:
         """All players' observations; after a blow-up, non-finite values become 0."""
-        obs = self.observations.build()
-        if self.unstable:
-            obs = {k: finite_or_zero(v) for k, v in obs.items()}
-        return obs
+        return self.observations.views(self.observe_flat())
+
+    def observe_flat(self) -> np.ndarray:
+        """``observe`` as one (n, ``observations.size``) array, ``observations.keys`` in order."""
+        flat = self.observations.build_flat()
+        return finite_or_zero(flat) if self.unstable else flat
 
     def match_state(self) -> dict[str, np.ndarray | float | int]:
         """Ball and player state of the current step (see ``docs/observations.md``)."""

@@ -143,10 +143,8 @@ class ObservationBuilder:
         self.prev_action = np.zeros((n, scene.num_actuators))
         self._arena_dims = [(k, 3 if k.endswith("_mid") else 2) for k in ARENA_KEYS]
         self._flat_points = np.array([dim == 2 for _, dim in self._arena_dims])
-        #: (key, 2-d?, index among the 2-d or the 3-d points) in ``ARENA_KEYS`` order.
-        self._arena_slots = [(key, bool(flat), int(np.sum(self._flat_points[:i] == flat)))
-                             for i, (key, flat) in enumerate(zip(ARENA_KEYS, self._flat_points))]
         self._arena_cache: tuple | None = None
+        self._layout()
 
     # ------------------------------------------------------------------ spaces
     def space(self) -> spaces.Dict:
@@ -171,45 +169,106 @@ class ObservationBuilder:
         return low, high
 
     # ------------------------------------------------------------------- build
+    def _layout(self) -> None:
+        """The flat observation row of a player: ``keys`` in order, each ``(start, stop,
+        shape)`` in ``_slices``; ``_gather`` (n, F) indexes every column that is a copy of
+        MuJoCo state into the per-match source vector of ``_source`` (qpos, qvel, act,
+        sensordata, xpos, xmat, previous actions); the computed columns (``appendages_pos``
+        and the arena points) index 0 and are overwritten."""
+        s = self.scene
+        m, n = s.model, s.num_players
+        sizes = (m.nq, m.nv, m.na, m.nsensordata, 3 * m.nbody, 9 * m.nbody,
+                 n * s.num_actuators)
+        qpos, qvel, act, sensor, xpos, xmat, prev = np.cumsum((0,) + sizes)[:-1]
+        root = s.root_body
+        columns: dict[str, np.ndarray] = {
+            "joints_pos": qpos + s.joint_qpos,
+            "joints_vel": qvel + s.joint_qvel,
+            "body_height": xpos + 3 * root[:, None] + 2,
+            "world_zaxis": xmat + 9 * root[:, None] + np.arange(6, 9),
+            "prev_action": prev + s.num_actuators * np.arange(n)[:, None]
+            + np.arange(s.num_actuators),
+        }
+        if s.actuator_act is not None:
+            columns["actuator_activation"] = act + s.actuator_act
+        for key, idx in self._sensor_idx.items():
+            columns[key] = sensor + idx
+        shapes = {k: v.shape[1:] for k, v in columns.items()}
+        for key, idx in self._others_idx.items():
+            columns[key] = sensor + idx.reshape(n, -1)
+            shapes[key] = idx.shape[1:]
+        if self._appendage_body is not None:
+            columns["appendages_pos"] = np.zeros((n, 3 * self._appendage_body.shape[1]), int)
+            shapes["appendages_pos"] = columns["appendages_pos"].shape[1:]
+        for key, dim in self._arena_dims:
+            columns[key] = np.zeros((n, dim), dtype=np.int64)
+            shapes[key] = (dim,)
+        #: key -> (first column, end column, shape of one player's value)
+        self.slices: dict[str, tuple[int, int, tuple[int, ...]]] = {}
+        start = 0
+        for key in self.keys:
+            width = columns[key].shape[1]
+            self.slices[key] = (start, start + width, shapes[key])
+            start += width
+        self.size = start
+        self._gather = np.concatenate([columns[k] for k in self.keys], axis=1)
+        if self.include_arena:
+            spans = [np.arange(*self.slices[k][:2]) for k in ARENA_KEYS]
+            self._mid_columns = np.concatenate([c for c, f in zip(spans, self._flat_points)
+                                                if not f])
+            self._flat_columns = np.concatenate([c for c, f in zip(spans, self._flat_points)
+                                                 if f])
+
     def build(self) -> dict[str, np.ndarray]:
         """All players' observations as {key: (n, ...)} float32 arrays."""
-        batch = self.build_batch(MatchArrays.of([self.scene.data]), self.prev_action[None],
-                                 [self.arena_points()])
-        return {k: v[0] for k, v in batch.items()}
+        return self.views(self.build_flat())
+
+    def build_flat(self) -> np.ndarray:
+        """All players' observations as one (n, ``size``) float32 array, ``keys`` in order."""
+        return self.build_batch_flat(MatchArrays.of([self.scene.data]), self.prev_action[None],
+                                     [self.arena_points()])[0]
+
+    def views(self, flat: np.ndarray) -> dict[str, np.ndarray]:
+        """{key: (..., *shape)} views of flat observation rows (..., ``size``)."""
+        lead = flat.shape[:-1]
+        return {k: flat[..., a:b] if len(shape) == 1 else flat[..., a:b].reshape(lead + shape)
+                for k, (a, b, shape) in self.slices.items()}
 
     def build_batch(self, arrays: MatchArrays, prev_action: np.ndarray,
                     arena: Sequence[tuple[np.ndarray, np.ndarray]] = ()
                     ) -> dict[str, np.ndarray]:
-        """Observations of M replicas of this scene at once: {key: (M, n, ...)} float32.
+        """Observations of M replicas of this scene at once: {key: (M, n, ...)} float32
+        (views of ``build_batch_flat``).
 
         ``prev_action`` (M, n, A); ``arena``: each match's ``arena_points()`` (needed with
         ``include_arena``).
         """
+        return self.views(self.build_batch_flat(arrays, prev_action, arena))
+
+    def build_batch_flat(self, arrays: MatchArrays, prev_action: np.ndarray,
+                         arena: Sequence[tuple[np.ndarray, np.ndarray]] = ()) -> np.ndarray:
+        """``build_batch`` as one (M, n, ``size``) float32 array: the state columns in one
+        gather from the matches' arrays, then the computed ones."""
         s = self.scene
         m, n = len(arrays), s.num_players
+        source = np.concatenate([arrays.qpos, arrays.qvel, arrays.act, arrays.sensordata,
+                                 arrays.xpos.reshape(m, -1), arrays.xmat.reshape(m, -1),
+                                 prev_action.reshape(m, -1)], axis=1)
+        flat = source[:, self._gather].astype(np.float32)
+        if self._appendage_body is None and not self.include_arena:
+            return flat
         xmat = arrays.xmat[:, s.root_body].reshape(m, n, 3, 3)
         pos = arrays.xpos[:, s.root_body]
-        out: dict[str, np.ndarray] = {
-            "joints_pos": arrays.qpos[:, s.joint_qpos],
-            "joints_vel": arrays.qvel[:, s.joint_qvel],
-        }
-        if s.actuator_act is not None:
-            out["actuator_activation"] = arrays.act[:, s.actuator_act]
-        out["body_height"] = pos[..., 2:3]
-        sensordata = arrays.sensordata
-        for key in self._sensor_keys:
-            out[key] = sensordata[:, self._sensor_idx[key]]
         if self._appendage_body is not None:
+            a, b, _ = self.slices["appendages_pos"]
             delta = arrays.xpos[:, self._appendage_body] - pos[:, :, None, :]
-            out["appendages_pos"] = to_egocentric(delta, xmat).reshape(m, n, -1)
-        out["world_zaxis"] = xmat[..., 2, :]
-        out["prev_action"] = prev_action
+            flat[..., a:b] = to_egocentric(delta, xmat).reshape(m, n, -1)
         if self.include_arena:
-            out.update(self._arena(stack_rows([a[0] for a in arena]),
-                                   stack_rows([a[1] for a in arena]), pos, xmat))
-        for key, idx in self._others_idx.items():
-            out[key] = sensordata[:, idx]
-        return {k: np.asarray(out[k], dtype=np.float32) for k in self.keys}
+            mids, corners = self._arena(stack_rows([a[0] for a in arena]),
+                                        stack_rows([a[1] for a in arena]), pos, xmat)
+            flat[..., self._mid_columns] = mids.reshape(m, n, -1)
+            flat[..., self._flat_columns] = corners.reshape(m, n, -1)
+        return flat
 
     def arena_points(self) -> tuple[np.ndarray, np.ndarray]:
         """World points of ``ARENA_KEYS`` per player on the current pitch: the goal mids
@@ -230,8 +289,9 @@ class ObservationBuilder:
         return split
 
     def _arena(self, mid_points: np.ndarray, flat_points: np.ndarray, pos: np.ndarray,
-               xmat: np.ndarray) -> dict[str, np.ndarray]:
-        """Goal mids egocentrically in 3-d; corners in 2-d (heading or dm_control frame)."""
+               xmat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Goal mids egocentrically in 3-d (M, n, 2, 3); corners in 2-d (M, n, 6, 2) (heading
+        or dm_control frame); both in ``ARENA_KEYS`` order."""
         mids = to_egocentric(mid_points - pos[:, :, None, :], xmat)
         delta = flat_points - pos[:, :, None, :2]
         if self.arena_frame == "heading":
@@ -244,4 +304,4 @@ class ObservationBuilder:
             flat = to_egocentric(delta, heading)
         else:
             flat = to_egocentric(delta, xmat)
-        return {key: (flat if is_flat else mids)[:, :, k] for key, is_flat, k in self._arena_slots}
+        return mids, flat

@@ -154,6 +154,10 @@ class FootballParallelEnv(ParallelEnv):
         self.observation_keys: tuple[str, ...] = tuple(self._dict_space.spaces)
         self._num_actuators = self.game.scene.num_actuators
         if flatten_observations:
+            # the builder's columns in ``observation_keys`` order (the flat Box's layout)
+            slices = self.game.observations.slices
+            self._flat_columns = np.concatenate([np.arange(*slices[k][:2])
+                                                 for k in self.observation_keys])
             boxes = [self._dict_space[k] for k in self.observation_keys]
             low = np.concatenate([b.low.ravel() for b in boxes])
             high = np.concatenate([b.high.ravel() for b in boxes])
@@ -269,12 +273,10 @@ class FootballParallelEnv(ParallelEnv):
                          for a, v in zip(self.agents, values)])
 
     def _observations(self) -> dict[str, Any]:
-        batch = self.game.observe()
         agents = self.possible_agents
         if self.flatten_observations:
-            flat = np.concatenate([batch[k].reshape(len(agents), -1)
-                                   for k in self.observation_keys], axis=1)
-            return dict(zip(agents, flat))
+            return dict(zip(agents, self.game.observe_flat()[:, self._flat_columns]))
+        batch = self.game.observe()
         return {agent: {k: v[i] for k, v in batch.items()} for i, agent in enumerate(agents)}
 
     # ------------------------------------------------------------ game state

@@ -83,7 +83,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 def velocity_to_target(pos_xy: np.ndarray, vel_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
     """Velocity (..., 2) projected on the horizontal direction to a target (dm_control)."""
-    return np.sum(_unit(target_xy - pos_xy) * vel_xy, axis=-1)
+    return np.add.reduce(_unit(target_xy - pos_xy) * vel_xy, axis=-1)
 
 
 def field_grid(half_length: float, half_width: float, grid: int = TERRITORY_GRID) -> np.ndarray:
@@ -176,18 +176,18 @@ class RewardChannels:
         after_kick = np.zeros(signed.shape)
         kicked = (np.flatnonzero((last_touch >= 0) & self._has_teammate[last_touch])
                   if self._any_teammates else ())
-        if len(kicked):  # the ball towards the last toucher's nearest teammate
+        if len(kicked):  # the ball towards the last toucher's nearest teammate (to the ball)
             kicker = last_touch[kicked]
-            mate_dist = np.where(self._teammate[kicker],
-                                 _norm(pos[kicked] - ball[kicked, None])[..., 0], np.inf)
+            mate_dist = np.where(self._teammate[kicker], dist[kicked], np.inf)
             nearest = pos[kicked, np.argmin(mate_dist, axis=-1)]
             after_kick[kicked, kicker] = _dot(_unit(nearest - ball[kicked]), ball_vel[kicked])
         result = (np.where(final[:, None], np.sign(score[:, 0] - score[:, 1]).astype(float)
                            [:, None] * self._team_sign, 0.0) if final.any()
                   else np.zeros(signed.shape))
+        scored = goal.any()
         return {
-            "scoring": (signed > 0).astype(float),
-            "conceding": np.where(signed < 0, -1.0, 0.0),
+            "scoring": (signed > 0).astype(float) if scored else np.zeros(signed.shape),
+            "conceding": np.where(signed < 0, -1.0, 0.0) if scored else np.zeros(signed.shape),
             "closest_velocity_to_ball": np.where(closest, to_ball, 0.0),
             "velocity_ball_to_goal": ball_to_goal,
             "velocity_player_to_ball": to_ball,
