@@ -295,8 +295,8 @@ class FootballGame:
         unstable = self.unstable = self.contacts.step_physics(
             first_goal if near else None, ball_near, finish_contacts)
         self.step_count += 1
-        touched = np.flatnonzero(self.contacts.touch)
-        if touched.size:
+        if self.contacts.touch.any():
+            touched = np.flatnonzero(self.contacts.touch)
             # Several touchers in one step: keep the current possessor if among them,
             # else the lowest index (dm_control records the first contact it finds).
             if self.last_touch not in touched:

@@ -172,9 +172,10 @@ class ObservationBuilder:
     def _layout(self) -> None:
         """The flat observation row of a player: ``keys`` in order, each ``(start, stop,
         shape)`` in ``slices``; ``_gather`` (n, F) indexes every column that is a copy of
-        MuJoCo state into the per-match source vector that ``build_batch_flat`` concatenates
-        (qpos, qvel, act, sensordata, xpos, xmat, previous actions); the computed columns (``appendages_pos``
-        and the arena points) index 0 and are overwritten."""
+        MuJoCo state into the per-match source vector that ``build_batch_flat``
+        concatenates (qpos, qvel, act, sensordata, xpos, xmat, previous actions); the
+        computed columns (``appendages_pos`` and the arena points) index 0 and are
+        overwritten."""
         s = self.scene
         m, n = s.model, s.num_players
         sizes = (m.nq, m.nv, m.na, m.nsensordata, 3 * m.nbody, 9 * m.nbody,

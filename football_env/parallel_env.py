@@ -266,7 +266,7 @@ class FootballParallelEnv(ParallelEnv):
         names the agent (``validation.check_action``)."""
         if all(type(v) is np.ndarray for v in values):
             try:
-                return check_actions(np.stack(values), (len(values), self._num_actuators))
+                return check_actions(np.array(values), (len(values), self._num_actuators))
             except ValueError:
                 pass
         return np.stack([check_action(a, v, self._num_actuators)

@@ -179,4 +179,5 @@ def check_actions(actions: Any, shape: tuple[int, ...], what: str = "actions") -
     if not np.isfinite(array).all():
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
         raise ValueError(f"{what} contains NaN or inf (first at index {bad})")
-    return np.clip(array, -1.0, 1.0, out=array)
+    # np.clip's bits for finite values, without its Python-level dispatch
+    return np.minimum(np.maximum(array, -1.0, out=array), 1.0, out=array)
