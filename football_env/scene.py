@@ -17,7 +17,6 @@ from __future__ import annotations
 import colorsys
 import copy
 import functools
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -41,6 +40,9 @@ _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 _INSTABILITY_INDEX = np.array([int(w) for w in INSTABILITY_WARNINGS])
+#: The same warnings as one slice of ``MjData.warning.number`` (they are contiguous).
+_INSTABILITY_SLICE = slice(int(_INSTABILITY_INDEX.min()), int(_INSTABILITY_INDEX.max()) + 1)
+assert _INSTABILITY_SLICE.stop - _INSTABILITY_SLICE.start == len(INSTABILITY_WARNINGS)
 #: The ``MjModel`` fields of the pitch that the simulation reads (the others are visuals).
 _PHYSICS_PITCH_FIELDS = ("body_pos", "geom_size", "geom_aabb", "geom_rbound")
 
@@ -525,12 +527,13 @@ class Scene:
         leaves positions, contacts and sensors current at the end. Sensors only
         feed observations, so they are computed on the last substep alone: the
         trajectory is unchanged (the fidelity tests compare it bitwise). A blow-up
-        is a MuJoCo instability warning (MuJoCo then resets the state) or a
-        non-finite state.
+        is a MuJoCo instability warning: MuJoCo's checks raise one for a non-finite
+        or huge state (and reset it), the last of them in the final ``mj_step1``.
         """
         self.activate()
         m, d = self.model, self.data
-        warnings_before = int(d.warning.number[_INSTABILITY_INDEX].sum())
+        counts = d.warning.number  # a view of the counters, fetched per call (pickling)
+        warnings_before = sum(counts[_INSTABILITY_SLICE].tolist())
         opt = m.opt
         flags = opt.disableflags
         opt.disableflags = flags | _SENSORS_OFF
@@ -545,9 +548,9 @@ class Scene:
                     after_substep()
         finally:
             opt.disableflags = flags
-        # a sum is finite exactly when every term is (MuJoCo resets values past 1e10)
-        return (int(d.warning.number[_INSTABILITY_INDEX].sum()) > warnings_before
-                or not math.isfinite(d.qpos.sum() + d.qvel.sum()))
+        # MuJoCo's own checks (mj_checkPos / Vel / Acc, the last in the final mj_step1)
+        # raise these warnings for a non-finite or huge state, and then reset it
+        return sum(counts[_INSTABILITY_SLICE].tolist()) > warnings_before
 
     def goal_scored(self) -> int:
         """dm_control's goal detectors: +1 when the ball centre is strictly inside the
