@@ -6,8 +6,10 @@ velocimeter, gyro, end effectors, body height, previous action), the ball, the
 goal posts and pitch corners egocentrically, and other players only partially
 (position, velocity, orientation, hands and feet, egocentric). The features are
 dm_control soccer's (``CoreObservablesAdder``): the egocentric ones are read
-from the very sensors dm_control adds to the model, gathered with one fancy
-index per group. Every key is documented in ``docs/observations.md``.
+from the very sensors dm_control adds to the model. Every column that copies
+MuJoCo state (joints, sensors, heights, previous actions) is gathered by one fancy
+index into a flat float32 row per player; the rest (appendages, arena points) is
+computed into that row. Every key is documented in ``docs/observations.md``.
 """
 
 from __future__ import annotations

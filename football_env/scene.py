@@ -39,9 +39,10 @@ _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 #: MuJoCo warnings that mean the simulation blew up.
 INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
-_INSTABILITY_INDEX = np.array([int(w) for w in INSTABILITY_WARNINGS])
-#: The same warnings as one slice of ``MjData.warning.number`` (they are contiguous).
-_INSTABILITY_SLICE = slice(int(_INSTABILITY_INDEX.min()), int(_INSTABILITY_INDEX.max()) + 1)
+#: Their counters as one slice of ``MjData.warning.number`` (MuJoCo numbers them
+#: consecutively).
+_INSTABILITY_SLICE = slice(min(map(int, INSTABILITY_WARNINGS)),
+                           max(map(int, INSTABILITY_WARNINGS)) + 1)
 assert _INSTABILITY_SLICE.stop - _INSTABILITY_SLICE.start == len(INSTABILITY_WARNINGS)
 #: The ``MjModel`` fields of the pitch that the simulation reads (the others are visuals).
 _PHYSICS_PITCH_FIELDS = ("body_pos", "geom_size", "geom_aabb", "geom_rbound")
