@@ -100,11 +100,10 @@ class ObservationBuilder:
         n = scene.num_players
         self.proprio_keys = proprioception_keys(scene)
         index = scene.sensor_index
-        self._sensor_keys = [k for k in ("end_effectors_pos", "sensors_accelerometer",
-                                         "sensors_velocimeter", "sensors_gyro") + BALL_KEYS
-                             if k in index[0]]
         self._sensor_idx = {k: np.stack([index[i][k] for i in range(n)])
-                            for k in self._sensor_keys}
+                            for k in ("end_effectors_pos", "sensors_accelerometer",
+                                      "sensors_velocimeter", "sensors_gyro") + BALL_KEYS
+                            if k in index[0]}
         self._appendage_body = (np.concatenate([scene.end_effector_body,
                                                 scene.head_body[:, None]], axis=1)
                                 if scene.walker_kind == "humanoid" else None)
@@ -200,12 +199,12 @@ class ObservationBuilder:
         for key, idx in self._others_idx.items():
             columns[key] = sensor + idx.reshape(n, -1)
             shapes[key] = idx.shape[1:]
+        computed = dict(self._arena_dims) if self.include_arena else {}
         if self._appendage_body is not None:
-            columns["appendages_pos"] = np.zeros((n, 3 * self._appendage_body.shape[1]), int)
-            shapes["appendages_pos"] = columns["appendages_pos"].shape[1:]
-        for key, dim in self._arena_dims:
-            columns[key] = np.zeros((n, dim), dtype=np.int64)
-            shapes[key] = (dim,)
+            computed["appendages_pos"] = 3 * self._appendage_body.shape[1]
+        for key, width in computed.items():  # placeholders, overwritten by build_batch_flat
+            columns[key] = np.zeros((n, width), dtype=np.int64)
+            shapes[key] = (width,)
         #: key -> (first column, end column, shape of one player's value)
         self.slices: dict[str, tuple[int, int, tuple[int, ...]]] = {}
         start = 0
