@@ -36,6 +36,16 @@ ABLATIONS: dict[str, dict[str, Any]] = {
 }
 
 
+#: Bounds of the size-like settings, checked before anything is allocated (a config.json
+#: from elsewhere cannot ask for a million agents): PBT needs at least 2 agents; the paper's
+#: populations are 16-32.
+SIZE_BOUNDS: dict[str, tuple[int, int]] = {
+    "population": (2, 256), "team_size": (1, 11), "matches_per_worker": (1, 1024),
+    "eval_matches": (1, 100_000), "max_snapshots": (0, 1000), "max_past_opponents": (1, 1000),
+    "checkpoint_every_matches": (1, 10**9), "snapshot_every_evals": (0, 10**9),
+}
+
+
 @dataclass
 class Stage3Config:
     """Everything one Stage 3 run needs (saved as ``config.json`` in the workdir)."""
@@ -101,9 +111,10 @@ class Stage3Config:
     generation: int = 1
 
     def __post_init__(self) -> None:
-        if not isinstance(self.matches_per_worker, int) or self.matches_per_worker < 1:
-            raise ValueError(f"matches_per_worker must be a positive integer, got "
-                             f"{self.matches_per_worker!r}")
+        for name, (low, high) in SIZE_BOUNDS.items():
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+                raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
         if self.ablation not in ABLATIONS:
             raise ValueError(f"unknown ablation {self.ablation!r}; choose from {list(ABLATIONS)}")
         for share in ("past_opponents", "bot_opponents"):
@@ -128,8 +139,6 @@ class Stage3Config:
             raise ValueError(f"{shared} shape training (training_bots, or the teacher of "
                              "regularise_to) and cannot be evaluators: the evaluator pool is "
                              "held out (never trained against)")
-        if self.population < 2:
-            raise ValueError("PBT needs a population of at least 2 agents")
         if self.walker not in ("boxhead", "humanoid"):
             raise ValueError(f"walker must be 'boxhead' or 'humanoid', got {self.walker!r}")
         self.evaluators = tuple(self.evaluators)

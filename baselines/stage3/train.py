@@ -38,7 +38,7 @@ from __future__ import annotations
 import csv
 import functools
 import importlib.util
-import json
+import re
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -47,7 +47,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from baselines.common.files import atomic_path, remove_stale_temporaries, write_json
+from baselines.common.files import (
+    atomic_path,
+    inside,
+    read_json,
+    reading,
+    remove_stale_temporaries,
+    write_json,
+)
 from baselines.common.progress import progress
 from baselines.league.agent import LeagueAgent, PolicyPrior, load_policy_snapshot
 from baselines.league.elo import EloTable, top_k
@@ -64,6 +71,11 @@ from baselines.stage3.config import Stage3Config
 
 LEAGUE_FILE = "league.json"
 CONFIG_FILE = "config.json"
+#: Largest ``league.json`` a resume reads (bytes): its logs grow with the run.
+MAX_LEAGUE_BYTES = 256 << 20
+#: The only files a run deletes: its own agent checkpoints and past opponents.
+_AGENT_FILE = re.compile(r"agent_(\d+)\.(\d+)\.pt")
+_PAST_FILE = re.compile(r"past/past_\d+\.safetensors")
 
 
 def make_env(config: dict[str, Any], evaluation: bool = False) -> Any:
@@ -139,6 +151,16 @@ def _tensorboard(logdir: Path, purge_step: int) -> Any:
     return SummaryWriter(str(logdir), purge_step=purge_step or None)
 
 
+def load_config(path: Path) -> Stage3Config:
+    """The ``config.json`` of a workdir; a ``ValueError`` naming the file and the problem
+    (not JSON, a missing or unknown key, a value out of range)."""
+    data = read_json(path, what="Stage 3 config")
+    with reading(path, "Stage 3 config"):
+        if not isinstance(data, dict):
+            raise ValueError(f"expected a JSON object, got {type(data).__name__}")
+        return Stage3Config.from_dict(data)
+
+
 class Stage3Run:
     """One resumable Stage 3 run in ``workdir`` (see the module docstring)."""
 
@@ -153,7 +175,7 @@ class Stage3Run:
             raise FileExistsError(f"{self.workdir} already holds a Stage 3 run: pass --resume "
                                   "to continue it, or choose another --workdir")
         if resume and league_path.exists():
-            saved = Stage3Config.from_dict(json.loads((self.workdir / CONFIG_FILE).read_text()))
+            saved = load_config(self.workdir / CONFIG_FILE)
             # Budgets may be extended on resume; everything else comes from the saved run.
             saved.minutes, saved.max_env_steps = config.minutes, config.max_env_steps
             config = saved
@@ -195,7 +217,7 @@ class Stage3Run:
         self.on_round: Callable[[Stage3Run], None] | None = None  # test / monitoring hook
         self._start = time.monotonic()  # run() restarts the clock
         if resume and league_path.exists():
-            self._load(json.loads(league_path.read_text()))
+            self._load(read_json(league_path, MAX_LEAGUE_BYTES, "Stage 3 state"))
         self.tb = _tensorboard(self.workdir / "tb", self.counters["env_steps"])
 
     # ------------------------------------------------------------------ construction
@@ -519,9 +541,11 @@ class Stage3Run:
         from baselines.policy import policy_paths
 
         weights, meta_path = policy_paths(self.workdir / rel)
-        meta = json.loads(meta_path.read_text())
-        return {"config": MPOConfig.from_dict(meta["mpo_config"]).to_dict(),
-                "weights": load_file(str(weights))}
+        meta = read_json(meta_path, what="policy metadata")
+        with reading(meta_path, "policy metadata"):
+            config = MPOConfig.from_dict(meta["mpo_config"]).to_dict()
+        with reading(weights, "policy weights file"):
+            return {"config": config, "weights": load_file(str(weights))}
 
     # ------------------------------------------------------------------ files
     def checkpoint(self, plots: bool = False) -> None:
@@ -562,19 +586,72 @@ class Stage3Run:
         }
 
     def _load(self, state: dict[str, Any]) -> None:
-        self.counters.update(state["counters"])
-        self.thetas = [dict(t) for t in state["thetas"]]
-        self.payoff = PayoffTable.from_state_dict(state["payoff"])
-        self.elo = EloTable.from_state_dict(state["elo"])
-        self.pool = dict(state["pool"])
-        self.rng.bit_generator.state = state["rng"]
-        torch.set_rng_state(torch.tensor(state["torch_rng"], dtype=torch.uint8))
-        self.agent_files = list(state["agent_files"])
-        self.past = list(state.get("past", []))
-        self._past_specs = [self._load_past(rel) for rel in self.past]
-        self.logs = {k: list(v) for k, v in state["logs"].items()}
+        """Restores ``league.json`` (``state``); a missing key, a wrong value or a path
+        leading out of the workdir is a ``ValueError`` naming the file, raised before the
+        run changes (files it names are read, and later deleted, only inside the workdir
+        and only under the names a run gives them)."""
+        with reading(self.workdir / LEAGUE_FILE, "Stage 3 state"):
+            saved = dict(state["counters"])  # keys added since the run started keep 0
+            counters = {k: saved.get(k, v) for k, v in self.counters.items()}
+            if not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                       for v in counters.values()):
+                raise ValueError(f"counters must be numbers, got {state['counters']}")
+            agent_files = [self._checked_agent_file(k, f)
+                           for k, f in enumerate(state["agent_files"])]
+            if agent_files and len(agent_files) != self.config.population:
+                raise ValueError(f"{len(agent_files)} agent files for a population of "
+                                 f"{self.config.population}")
+            past = [self._checked_past_file(rel) for rel in state.get("past", [])]
+            pool = {str(n): self._checked_pool_spec(spec) for n, spec in state["pool"].items()}
+            thetas = [dict(t) for t in state["thetas"]]
+            if len(thetas) != self.config.population:
+                raise ValueError(f"{len(thetas)} thetas for a population of "
+                                 f"{self.config.population}")
+            payoff = PayoffTable.from_state_dict(state["payoff"])
+            elo = EloTable.from_state_dict(state["elo"])
+            logs = {k: list(state["logs"].get(k, [])) for k in self.logs}
+            rng = np.random.default_rng()
+            rng.bit_generator.state = state["rng"]
+            torch_rng = np.asarray(state["torch_rng"])
+            if (torch_rng.shape != tuple(torch.get_rng_state().shape)
+                    or torch_rng.dtype.kind not in "iu" or torch_rng.min() < 0
+                    or torch_rng.max() > 255):
+                raise ValueError(f"torch_rng must be {len(torch.get_rng_state())} bytes "
+                                 "(integers in [0, 255])")
+            torch_rng = torch.tensor(torch_rng, dtype=torch.uint8)
+        self._past_specs = [self._load_past(rel) for rel in past]
+        self.counters.update(counters)
+        self.thetas, self.payoff, self.elo, self.pool = thetas, payoff, elo, pool
+        self.rng.bit_generator.state = rng.bit_generator.state
+        torch.set_rng_state(torch_rng)
+        self.agent_files, self.past, self.logs = agent_files, past, logs
         self._map_agents([(k, "load", (str(self.workdir / "agents" / f),))
                           for k, f in enumerate(self.agent_files)])
+
+    def _checked_agent_file(self, k: int, name: Any) -> str:
+        """``name`` if it is agent ``k``'s checkpoint name (``agent_<k>.<n>.pt``) and
+        stays in ``agents/``; else a ``ValueError``."""
+        match = _AGENT_FILE.fullmatch(name) if isinstance(name, str) else None
+        if match is None or int(match.group(1)) != k:
+            raise ValueError(f"agent_files[{k}] {name!r} is not agent_{k}.<n>.pt")
+        inside(self.workdir / "agents", name, f"agent_files[{k}]")
+        return name
+
+    def _checked_past_file(self, rel: Any) -> str:
+        """``rel`` if it names a past opponent (``past/past_<k>.safetensors``) inside the
+        workdir; else a ``ValueError``."""
+        if not (isinstance(rel, str) and _PAST_FILE.fullmatch(rel)):
+            raise ValueError(f"past entry {rel!r} is not past/past_<k>.safetensors")
+        inside(self.workdir, rel, "past entry")
+        return rel
+
+    def _checked_pool_spec(self, spec: Any) -> str:
+        """An evaluator of the pool: a bot's name, or a snapshot file inside the workdir."""
+        if not isinstance(spec, str):
+            raise ValueError(f"pool entry {spec!r} must be a string")
+        if is_snapshot(spec):
+            inside(self.workdir, spec, "pool entry")
+        return spec
 
     def summary(self) -> dict[str, Any]:
         c = self.counters

@@ -202,7 +202,7 @@ def test_cli_flags_override_the_preset():
     cfg = config_from_args(args)
     assert (cfg.population, cfg.eval_time_limit, cfg.ablation) == (5, 2.0, "sparse")
     assert cfg.matches_per_worker == 3
-    with pytest.raises(ValueError, match="matches_per_worker must be a positive integer"):
+    with pytest.raises(ValueError, match=r"matches_per_worker must be an integer in \[1, 1024\]"):
         tiny(matches_per_worker=0)
     assert cfg.train_time_limit == tiny().train_time_limit
     args = build_parser().parse_args(["--workdir", "x", "--channel-settings",
