@@ -17,9 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from baselines.common.files import atomic_path
+from baselines.common.files import atomic_path, check_npz
 
 FORMAT_VERSION = 1
+#: Largest recording ``load_recording`` reads: the arrays its npz declares, in bytes, checked
+#: before any is decompressed (a 90 s 11 v 11 match with ``qpos`` is about 40 MB).
+MAX_RECORDING_BYTES = 1 << 30
 PITCH_FIELDS = ("length", "width", "goal_width", "goal_height")
 TEAMS = ("home", "away")
 
@@ -195,8 +198,10 @@ def save_recording(rec: Recording, path: str | os.PathLike[str]) -> Path:
 def load_recording(path: str | os.PathLike[str]) -> Recording:
     """Load and validate a recording written by :func:`save_recording` (no simulator needed).
 
-    Errors name the file and the bad array (``Recording.check_values``).
+    Errors name the file and the bad array (``Recording.check_values``); a file whose
+    arrays would take more than ``MAX_RECORDING_BYTES`` is refused before decompression.
     """
+    check_npz(path, MAX_RECORDING_BYTES, "recording")
     try:
         with np.load(path, allow_pickle=False) as data:
             header = json.loads(str(data["header"]))
@@ -218,7 +223,7 @@ def load_recording(path: str | os.PathLike[str]) -> Recording:
             **arrays,
         )
     except (OSError, EOFError, KeyError, TypeError, json.JSONDecodeError, zipfile.BadZipFile,
-            ValueError) as error:
+            ValueError, RecursionError) as error:
         if str(path) in str(error):
             raise
         raise ValueError(f"{path}: not a readable recording ({type(error).__name__}: "

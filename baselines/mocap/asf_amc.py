@@ -44,51 +44,79 @@ class Skeleton:
         return [b.name + d for b in self.bones.values() for d in b.dof]
 
 
-def _lines(path: str | Path) -> list[str]:
-    text = Path(path).read_text(encoding="latin-1")
-    lines = (ln.strip() for ln in text.splitlines())
-    return [ln for ln in lines if ln and not ln.startswith("#")]
+#: Largest ASF / AMC file read (bytes): the CMU files are at most a few MB.
+MAX_FILE_BYTES = 64 << 20
+
+
+def _lines(path: str | Path) -> list[tuple[int, str]]:
+    """(line number, text) of the non-empty, non-comment lines of ``path``."""
+    path = Path(path)
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ValueError(f"{path}: {size} bytes, larger than the {MAX_FILE_BYTES}-byte limit "
+                         "of an ASF / AMC file")
+    lines = ((n, ln.strip()) for n, ln in enumerate(path.read_text("latin-1").splitlines(), 1))
+    return [(n, ln) for n, ln in lines if ln and not ln.startswith("#")]
+
+
+def _number(token: str, path: str | Path, n: int) -> float:
+    """A finite number from line ``n`` of ``path``; a ``ValueError`` naming both otherwise."""
+    try:
+        value = float(token)
+    except ValueError:
+        raise ValueError(f"{path}: line {n}: {token!r} is not a number") from None
+    if not np.isfinite(value):
+        raise ValueError(f"{path}: line {n}: value {token!r} is not finite")
+    return value
 
 
 def parse_asf(path: str | Path) -> Skeleton:
-    """Parses an ASF file (bones, DoF order, lengths, root order, hierarchy)."""
-    lines = _lines(path)
+    """Parses an ASF file (bones, DoF order, lengths, root order, hierarchy); a malformed
+    line is a ``ValueError`` naming the file and the line."""
     bones: dict[str, Bone] = {}
     root_order = ("TX", "TY", "TZ", "RX", "RY", "RZ")
     length_unit = 0.45
     hierarchy: dict[str, list[str]] = {}
     section = None
     current: dict | None = None
-    for line in lines:
+    for n, line in _lines(path):
         if line.startswith(":"):
-            parts = line.split()
-            section = parts[0][1:]
+            section = line.split()[0][1:]
             continue
         tokens = line.split()
-        if section == "units" and tokens[0] == "length":
-            length_unit = float(tokens[1])
-        elif section == "root" and tokens[0] == "order":
+        key = tokens[0]
+        needs = {"length": 2, "name": 2, "axis": 4}.get(key, 1)
+        if len(tokens) < needs and section in ("units", "bonedata"):
+            raise ValueError(f"{path}: line {n}: {key!r} needs {needs - 1} value(s): {line!r}")
+        if section == "units" and key == "length":
+            length_unit = _number(tokens[1], path, n)
+            if length_unit <= 0:
+                raise ValueError(f"{path}: line {n}: length unit must be positive")
+        elif section == "root" and key == "order":
             root_order = tuple(t.upper() for t in tokens[1:])
         elif section == "bonedata":
-            if tokens[0] == "begin":
+            if key == "begin":
                 current = {"dof": (), "length": 0.0, "axis": (0.0, 0.0, 0.0)}
-            elif tokens[0] == "end" and current is not None:
+            elif key == "end" and current is not None:
+                if "name" not in current:
+                    raise ValueError(f"{path}: line {n}: bone without a name")
                 bones[current["name"]] = Bone(**current)
                 current = None
             elif current is not None:
-                key = tokens[0]
                 if key == "name":
                     current["name"] = tokens[1]
                 elif key == "dof":
                     current["dof"] = tuple(t.lower() for t in tokens[1:])
                 elif key == "length":
-                    current["length"] = float(tokens[1])
+                    current["length"] = _number(tokens[1], path, n)
                 elif key == "axis":
-                    current["axis"] = tuple(float(t) for t in tokens[1:4])
-        elif section == "hierarchy" and tokens[0] not in ("begin", "end"):
-            hierarchy[tokens[0]] = tokens[1:]
+                    current["axis"] = tuple(_number(t, path, n) for t in tokens[1:4])
+        elif section == "hierarchy" and key not in ("begin", "end"):
+            hierarchy[key] = tokens[1:]
     if not bones:
         raise ValueError(f"{path}: no :bonedata found; is this an ASF file?")
+    if sorted(root_order) != sorted(("TX", "TY", "TZ", "RX", "RY", "RZ")):
+        raise ValueError(f"{path}: root order {root_order} must name TX TY TZ RX RY RZ")
     return Skeleton(bones=bones, root_order=root_order, length_unit=length_unit,
                     hierarchy=hierarchy)
 
@@ -108,9 +136,14 @@ class Motion:
 
 
 def parse_amc(path: str | Path, skeleton: Skeleton) -> Motion:
-    """Parses an AMC file against its skeleton (each bone line read with the bone's DoF order)."""
+    """Parses an AMC file against its skeleton (each bone line read with the bone's DoF
+    order); a frame without a root line, a bone line with the wrong number of values
+    (ragged), an unknown bone or a NaN / inf angle is a ``ValueError`` naming the file, the
+    line and the frame."""
     frames: list[dict[str, list[float]]] = []
-    for line in _lines(path):
+    sizes = {"root": len(skeleton.root_order),
+             **{b.name: len(b.dof) for b in skeleton.bones.values()}}
+    for n, line in _lines(path):
         if line.startswith(":"):
             continue
         tokens = line.split()
@@ -118,14 +151,26 @@ def parse_amc(path: str | Path, skeleton: Skeleton) -> Motion:
             frames.append({})
             continue
         if not frames:
-            raise ValueError(f"{path}: bone line before the first frame number: {line!r}")
-        frames[-1][tokens[0]] = [float(v) for v in tokens[1:]]
+            raise ValueError(f"{path}: line {n}: bone line before the first frame number: "
+                             f"{line!r}")
+        bone, values = tokens[0], tokens[1:]
+        where = f"line {n} (frame {len(frames)})"
+        if bone not in sizes:
+            raise ValueError(f"{path}: {where}: bone {bone!r} is not in the skeleton")
+        if len(values) != sizes[bone]:
+            raise ValueError(f"{path}: {where}: bone {bone!r} has {len(values)} values, its "
+                             f"ASF degrees of freedom need {sizes[bone]}")
+        try:
+            frames[-1][bone] = [_number(v, path, n) for v in values]
+        except ValueError as error:
+            raise ValueError(f"{error} (frame {len(frames)})") from None
     if not frames:
         raise ValueError(f"{path}: no frames found; is this an AMC file?")
+    missing = [k + 1 for k, f in enumerate(frames) if "root" not in f]
+    if missing:
+        raise ValueError(f"{path}: frame {missing[0]} has no root line ({len(missing)} "
+                         "frame(s) without one)")
     root = np.array([f["root"] for f in frames], dtype=np.float64)
-    if root.shape[1] != len(skeleton.root_order):
-        raise ValueError(f"{path}: root has {root.shape[1]} channels, ASF order "
-                         f"{skeleton.root_order}")
     joints: dict[str, np.ndarray] = {}
     for bone in skeleton.bones.values():
         if not bone.dof:

@@ -17,8 +17,16 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from baselines.common.files import atomic_path
+from baselines.common.files import atomic_path, check_npz, plain_name, reading
 from baselines.mocap.humanoid import ROOT_QPOS
+
+#: Largest clip file ``load_clips`` reads (bytes of arrays, checked before decompression):
+#: the 28 clips of the paper's set take about 10 MB.
+MAX_CLIPS_BYTES = 1 << 30
+#: Longest clip step ``dt`` accepted (s); the CMU frames are 1/120 s, control steps 0.03 s.
+MAX_CLIP_DT = 1.0
+#: Most steps of one clip (an hour at 120 Hz).
+MAX_CLIP_STEPS = 432_000
 
 
 @dataclass
@@ -32,13 +40,24 @@ class Clip:
     joint_names: tuple[str, ...]
 
     def __post_init__(self):
+        # the name becomes file names (experts/<name>.safetensors): no folders, no dots first
+        plain_name(self.name, "clip name")
+        check_clip_dt(self.dt, f"clip {self.name!r}")
         self.qpos = np.asarray(self.qpos, dtype=np.float64)
         self.qvel = np.asarray(self.qvel, dtype=np.float64)
+        if len(self.qpos) > MAX_CLIP_STEPS:
+            raise ValueError(f"clip {self.name!r}: {len(self.qpos)} steps, more than "
+                             f"{MAX_CLIP_STEPS}")
         if self.qpos.ndim != 2 or self.qpos.shape[1] != ROOT_QPOS + len(self.joint_names):
             raise ValueError(f"clip {self.name!r}: qpos shape {self.qpos.shape} does not match "
                              f"{len(self.joint_names)} joints")
         if self.qvel.shape != (len(self.qpos), self.qpos.shape[1] - 1):
             raise ValueError(f"clip {self.name!r}: qvel shape {self.qvel.shape}")
+        for key in ("qpos", "qvel"):
+            finite = np.isfinite(getattr(self, key)).all(axis=1)
+            if not finite.all():
+                raise ValueError(f"clip {self.name!r}: {key} has NaN or inf values (first at "
+                                 f"step {int(np.argmin(finite))})")
 
     @property
     def num_steps(self) -> int:
@@ -47,6 +66,15 @@ class Clip:
     @property
     def duration(self) -> float:
         return (self.num_steps - 1) * self.dt
+
+
+def check_clip_dt(dt, where: str) -> float:
+    """``dt`` (s) if a finite number in (0, ``MAX_CLIP_DT``]; else a ``ValueError``."""
+    if not isinstance(dt, (int, float, np.floating, np.integer)) or isinstance(dt, bool) or not (
+            np.isfinite(dt) and 0 < dt <= MAX_CLIP_DT):
+        raise ValueError(f"{where}: dt must be a number of seconds in (0, {MAX_CLIP_DT}], "
+                         f"got {dt!r}")
+    return float(dt)
 
 
 def quat_slerp(q0: np.ndarray, q1: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -134,8 +162,10 @@ def save_clips(path: str | Path, clips: list[Clip], **attrs) -> None:
 
 
 def load_clips(path: str | Path) -> list[Clip]:
-    """Reads clips written by :func:`save_clips`."""
-    with np.load(path, allow_pickle=False) as f:
+    """Reads clips written by :func:`save_clips` (checked as ``Clip`` checks them; a file
+    declaring more than ``MAX_CLIPS_BYTES`` of arrays is refused before decompression)."""
+    check_npz(path, MAX_CLIPS_BYTES, "clip file")
+    with reading(path, "clip file"), np.load(path, allow_pickle=False) as f:
         names = [str(n) for n in f["names"]]
         joints = tuple(str(n) for n in f["joint_names"])
         return [Clip(name=n, dt=float(f["dt"][i]), qpos=f[f"qpos_{i}"], qvel=f[f"qvel_{i}"],

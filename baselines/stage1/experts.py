@@ -14,10 +14,11 @@ Files of one expert in ``experts/``:
   the training record (timesteps, tracking quality). Files of format ``stage1-expert/1``
   (no normalisation) still load.
 * ``<snippet>.zip``: the SB3 checkpoint, the *private resume format* of the run's own folder.
-  ``PPO.load`` unpickles parts of it, so only resume from folders you wrote yourself; never
-  load a shared ``.zip``. With observation normalisation the zip also holds the running
-  statistics (attribute ``obs_norm_state``), so model and statistics are written in one
-  atomic file.
+  ``PPO.load`` unpickles parts of it, so a resume first checks ``<snippet>.zip.sig``, an
+  HMAC under the user's own key (``baselines.common.signing``), and refuses a ``.zip`` it
+  did not write (copied from someone else, or edited). With observation normalisation the
+  zip also holds the running statistics (attribute ``obs_norm_state``), so model and
+  statistics are written in one atomic file.
 
 Exact resumes: checkpoints are written at rollout boundaries (after an update, before the
 next rollout), and every rollout starts from a fresh env reset with the torch and NumPy RNGs
@@ -34,7 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.common.files import atomic_path
+from baselines.common.files import atomic_path, plain_name
+from baselines.common.signing import check_signature, signed_write
 from baselines.mocap.clip import Clip
 from baselines.stage1.config import Stage1Config
 from baselines.stage1.tracking_env import expert_env
@@ -56,7 +58,7 @@ OBS_CLIP = 10.0
 
 
 def _save(model, path: Path) -> None:
-    with atomic_path(path) as tmp:
+    with signed_write(path) as tmp:
         model.save(tmp)  # SB3 keeps the name when it already ends in .zip
 
 
@@ -264,6 +266,8 @@ def train_expert(snippet: Clip, cfg: Stage1Config, out_dir: str | Path,
     expert_path = out_dir / f"{snippet.name}.safetensors"
     venv = training_env(snippet, cfg)
     if path.exists():
+        check_signature(path, f"; delete it to train expert {snippet.name!r} from the start "
+                              "(the shareable .safetensors / .json experts load without it)")
         # Private resume file of this folder. force_reset=False: no extra env reset before the
         # first rollout, which would add a sample to the normaliser's running statistics.
         model = PPO.load(path, env=venv, device="cpu", force_reset=False)
@@ -382,7 +386,7 @@ def export_expert_record(path: Path, record: dict) -> None:
 
 def load_expert(out_dir: str | Path, name: str) -> ExpertPolicy:
     """The shareable expert ``<name>.safetensors`` of ``out_dir`` (validated, no pickle)."""
-    return ExpertPolicy.load(Path(out_dir) / f"{name}.safetensors")
+    return ExpertPolicy.load(Path(out_dir) / f"{plain_name(name, 'expert name')}.safetensors")
 
 
 def train_experts(snippets: Sequence[Clip], cfg: Stage1Config, out_dir: str | Path,

@@ -22,3 +22,14 @@ def mocap_dir():
 def kin():
     # Stage 1's own body (its config default), not the football scene's default
     return HumanoidKinematics(Scene(1, 0, walker_version=Stage1Config().walker_version))
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _resume_key(tmp_path_factory):
+    """Signatures of SB3 resume checkpoints under a key of the test session, not the user's."""
+    from baselines.common.signing import KEY_ENV
+
+    mp = pytest.MonkeyPatch()
+    mp.setenv(KEY_ENV, str(tmp_path_factory.mktemp("key") / "resume.key"))
+    yield
+    mp.undo()
