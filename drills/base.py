@@ -14,6 +14,7 @@ Actions: 56 desired joint positions; NaN/inf or a wrong shape raise ``ValueError
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -29,7 +30,7 @@ from football_env.observations import ARENA_KEYS, ObservationBuilder, to_egocent
 from football_env.render import MatchRenderer
 from football_env.rewards import channel_key
 from football_env.scene import Scene, half_size_from_area
-from football_env.validation import check_action, check_render
+from football_env.validation import check_action, check_render, check_seed
 
 #: Metres a placed player keeps from the hoardings.
 _WALL_CLEARANCE = 0.5
@@ -238,6 +239,17 @@ class DrillEnv(gym.Env):
         self.touches = 0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Starts an episode. ``seed``: None or a non-negative integer. ``options``: None or
+        empty; a drill samples its own episode, so placements (the football env's
+        ``ball_pos`` / ``player_pos`` / ``player_yaw``) and other keys are rejected, before
+        anything changes."""
+        seed = check_seed(seed)
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be None or an empty dict, got "
+                            f"{type(options).__name__}")
+        if options:
+            raise ValueError(f"{type(self).__name__} takes no reset options (a drill samples "
+                             f"its own episode), got keys {sorted(map(str, options))}")
         super().reset(seed=seed)
         self._reset_physics(self.np_random)
         self._episode_over = False

@@ -52,12 +52,15 @@ def parallel_env(scenario: str = "football", **kwargs) -> FootballParallelEnv:
 
 
 def env(scenario: str = "football", **kwargs):
-    """PettingZoo AEC env (``parallel_to_aec`` of ``parallel_env``), with order enforcing."""
+    """PettingZoo AEC env (``parallel_to_aec`` of ``parallel_env``), with order enforcing
+    and each action checked when it is given (``football_env.aec``)."""
     from pettingzoo.utils import wrappers
     from pettingzoo.utils.conversions import parallel_to_aec
 
+    from football_env.aec import CheckedActions
+
     aec = parallel_to_aec(parallel_env(scenario, **kwargs))
-    return wrappers.OrderEnforcingWrapper(aec)
+    return wrappers.OrderEnforcingWrapper(CheckedActions(aec))
 
 
 #: Every Gymnasium id of the suite -> entry point, registered on import.

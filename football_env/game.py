@@ -15,9 +15,11 @@ methods work on arrays indexed by player (home players first).
 
 from __future__ import annotations
 
+import copy
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -46,8 +48,11 @@ PLACEMENT_KEYS = ("ball_pos", "player_pos", "player_yaw")
 def check_placement(options: dict | None, num_players: int) -> dict[str, np.ndarray]:
     """Validates ``reset(options=...)``: any subset of ``PLACEMENT_KEYS`` (other keys are
     ignored with a warning), finite values,
-    ``ball_pos`` (x, y) or (x, y, z), ``player_pos`` (n, 2), ``player_yaw`` (n,), metres /
-    radians in world coordinates (home attacks +x). Returns them as float arrays."""
+    ``ball_pos`` (x, y) or (x, y, z) with z at most ``validation.MAX_BALL_HEIGHT``,
+    ``player_pos`` (n, 2), ``player_yaw`` (n,) within +-``validation.MAX_YAW``, metres /
+    radians in world coordinates (home attacks +x). Returns them as float arrays. Whether
+    the positions lie inside the pitch is checked by ``check_inside`` once the pitch is
+    known."""
     if options is None:
         return {}
     if not isinstance(options, dict):
@@ -72,7 +77,32 @@ def check_placement(options: dict | None, num_players: int) -> dict[str, np.ndar
         if not np.isfinite(array).all():
             raise ValueError(f"options[{key!r}] must be finite, got {value!r}")
         out[key] = array
+    ball = out.get("ball_pos")
+    if ball is not None and len(ball) == 3 and ball[2] > validation.MAX_BALL_HEIGHT:
+        raise ValueError(f"options['ball_pos'] height must be at most "
+                         f"{validation.MAX_BALL_HEIGHT} m (the hoardings), got {ball[2]!r}")
+    yaw = out.get("player_yaw")
+    if yaw is not None and (np.abs(yaw) > validation.MAX_YAW).any():
+        raise ValueError(f"options['player_yaw'] must be radians in [-2 pi, 2 pi], got "
+                         f"{options['player_yaw']!r}")
     return out
+
+
+def check_inside(pitch: PitchGeometry, ball_pos: np.ndarray | None = None,
+                 player_pos: np.ndarray | None = None, **_: Any) -> None:
+    """Raises ``ValueError`` unless ``ball_pos`` lies inside the field and ``player_pos``
+    inside the arena of ``pitch`` (a placement checked by ``check_placement``)."""
+    if ball_pos is not None:
+        inside = np.array([pitch.field_half_length, pitch.field_half_width]
+                          ) - constants.BALL_RADIUS
+        if (np.abs(ball_pos[:2]) >= inside).any():
+            raise ValueError(f"ball_pos {ball_pos.tolist()} must be inside the field "
+                             f"(|x| < {inside[0]:.2f}, |y| < {inside[1]:.2f} m)")
+    if player_pos is not None:
+        inside = np.array([pitch.half_length, pitch.half_width])
+        if (np.abs(player_pos) >= inside).any():
+            raise ValueError(f"player_pos must be inside the arena (|x| < {inside[0]:.2f}, "
+                             f"|y| < {inside[1]:.2f} m), got {player_pos.tolist()}")
 
 def uniform_spawn(game: FootballGame, rng: np.random.Generator) -> None:
     """dm_control's ``UniformInitializer``: ball and players uniform in the central
@@ -200,10 +230,20 @@ class FootballGame:
         area = rng.uniform(constants.MIN_AREA_PER_PLAYER, constants.MAX_AREA_PER_PLAYER)
         return half_size_from_area(area * self.scene.num_players)
 
+    def check_reset(self, rng: np.random.Generator, placement: dict | None = None
+                    ) -> dict[str, np.ndarray]:
+        """``placement`` checked (``check_placement``, then ``check_inside`` the pitch that
+        ``reset(rng, ...)`` would sample, drawn from a copy of ``rng``), changing nothing."""
+        placement = check_placement(placement, self.scene.num_players)
+        if placement:
+            check_inside(PitchGeometry(*self.sample_pitch(copy.deepcopy(rng))), **placement)
+        return placement
+
     def reset(self, rng: np.random.Generator, placement: dict | None = None) -> None:
         """New episode: pitch sampled, kick-off by the spawner, then ``placement``
-        (``check_placement``) overriding what the spawner sampled."""
-        placement = check_placement(placement, self.scene.num_players)
+        (``check_placement``) overriding what the spawner sampled. A placement that is
+        rejected is rejected before anything changes (``check_reset``)."""
+        placement = self.check_reset(rng, placement)
         self.rng = rng
         s = self.scene
         mujoco.mj_resetData(s.model, s.data)
@@ -227,23 +267,14 @@ class FootballGame:
         lie inside the current arena (ball: inside the field); overlaps are not checked.
         """
         s = self.scene
-        p = s.pitch
+        check_inside(s.pitch, ball_pos, player_pos)
         if ball_pos is not None:
             centre = np.append(ball_pos[:2], ball_pos[2] if len(ball_pos) == 3
                                else s.ball_pos()[2])
-            inside = np.array([p.field_half_length, p.field_half_width]) - constants.BALL_RADIUS
-            if (np.abs(centre[:2]) >= inside).any():
-                raise ValueError(f"ball_pos {ball_pos.tolist()} must be inside the field "
-                                 f"(|x| < {inside[0]:.2f}, |y| < {inside[1]:.2f} m)")
             # the ball body's origin is its bottom, one radius below the centre
             s.place_ball((centre[0], centre[1], max(0.0, centre[2] - constants.BALL_RADIUS)))
         if player_pos is not None or player_yaw is not None:
-            current = s.player_pos()[:, :2].copy()
-            xy = current if player_pos is None else player_pos
-            inside = np.array([p.half_length, p.half_width])
-            if (np.abs(xy) >= inside).any():
-                raise ValueError(f"player_pos must be inside the arena (|x| < {inside[0]:.2f}, "
-                                 f"|y| < {inside[1]:.2f} m), got {xy.tolist()}")
+            xy = s.player_pos()[:, :2].copy() if player_pos is None else player_pos
             yaws = (np.array([s.walker_yaw(i) for i in range(s.num_players)])
                     if player_yaw is None else player_yaw)
             for i in range(s.num_players):

@@ -190,19 +190,22 @@ class FootballParallelEnv(ParallelEnv):
         replace what the spawner sampled; world metres / radians, home attacks +x):
 
         * ``ball_pos``: (x, y) or (x, y, z) of the ball centre (as ``match_state()``), at
-          rest, inside the field;
+          rest, inside the field, at most ``validation.MAX_BALL_HEIGHT`` (10 m) high;
         * ``player_pos``: (n, 2) root positions in ``possible_agents`` order, upright and
           at rest, inside the arena (overlaps are not checked);
-        * ``player_yaw``: (n,) headings (0 faces +x).
+        * ``player_yaw``: (n,) headings (0 faces +x) in [-2 pi, 2 pi].
 
-        Restarts after goals use the spawner again.
+        ``seed``: None or a non-negative integer. A rejected seed or placement raises before
+        anything changes: the env goes on as if the call had not been made. Restarts after
+        goals use the spawner again.
         """
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a dict with keys among {list(PLACEMENT_KEYS)} "
                             f"or None, got {type(options).__name__}")
-        if seed is not None or self._rng is None:
-            self._rng = np.random.default_rng(seed)
-        self.game.reset(self._rng, dict(options) if options else None)
+        seed = validation.check_seed(seed)
+        rng = np.random.default_rng(seed) if seed is not None or self._rng is None else self._rng
+        self.game.reset(rng, dict(options) if options else None)  # checks before it changes
+        self._rng = rng
         self.agents = list(self.possible_agents)
         self._has_reset = True
         common = {  # new objects on every reset: callers keep what they were given

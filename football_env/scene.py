@@ -153,6 +153,10 @@ class Scene:
         check_choice("walker", walker, WALKER_KINDS)
         if walker == "humanoid":
             check_choice("walker_version", walker_version, WALKER_VERSIONS)
+        elif walker_version != "2019":  # the default: BoxHead has one body, no versions
+            raise ValueError(f"walker_version applies to walker='humanoid' only; BoxHead has "
+                             f"one body: leave walker_version at its default, got "
+                             f"{walker_version!r}")
         physics_timestep, control_timestep = check_timesteps(physics_timestep, control_timestep)
         self.num_home, self.num_away = num_home, num_away
         self.num_players = num_home + num_away

@@ -16,7 +16,7 @@ import numpy as np
 
 from football_env.parallel_env import FootballParallelEnv
 from football_env.scenarios import with_scenario
-from football_env.validation import check_action
+from football_env.validation import check_action, check_seed
 
 Policy = Callable[[Any], np.ndarray]
 
@@ -80,11 +80,14 @@ class FootballSingleAgentEnv(gym.Env):
         return {a: policies for a in self.others}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """As ``FootballParallelEnv.reset``; a rejected seed or placement raises before
+        anything changes (the other players' generator included)."""
+        seed = check_seed(seed)
+        observations, infos = self.football.reset(seed=seed, options=options)
         super().reset(seed=seed)
         if seed is not None:
             seeded = np.random.default_rng(seed + 1)
             self._policy_rng.bit_generator.state = seeded.bit_generator.state
-        observations, infos = self.football.reset(seed=seed, options=options)
         self._others_obs = {a: observations[a] for a in self.others}
         return observations[self.agent], infos[self.agent]
 

@@ -16,8 +16,16 @@ import numpy as np
 
 from football_env import constants
 
-#: Largest arena half extent (m) accepted: twice a regulation pitch's half length (52.5 m).
-MAX_PITCH_HALF_SIZE = 105.0
+#: Largest arena half length (m) accepted for a fixed ``pitch_half_size``: the largest arena
+#: the env samples (11 v 11 at 350 m^2 per player and dm_control's 4:3, 101 x 76 m).
+MAX_PITCH_HALF_SIZE = math.ceil(
+    50 * math.sqrt(22 * constants.MAX_AREA_PER_PLAYER / constants.PITCH_ASPECT_RATIO)) / 100
+#: Highest ball centre (m) ``reset(options={"ball_pos": (x, y, z)})`` accepts: dm_control's
+#: hoarding height (``soccer.pitch._WALL_HEIGHT``).
+MAX_BALL_HEIGHT = 10.0
+#: Largest heading magnitude (rad) ``reset(options={"player_yaw": ...})`` accepts: both the
+#: [-pi, pi] and the [0, 2 pi] conventions.
+MAX_YAW = 2 * math.pi
 #: Largest render frame side (pixels).
 MAX_RENDER_SIZE = 8192
 #: dtype kinds accepted for actions: bool, signed and unsigned integers, floats.
@@ -81,22 +89,39 @@ def check_time_limit(time_limit: Any, control_timestep: float) -> float:
     return value
 
 
-def pitch_limits() -> tuple[tuple[float, float], float]:
-    """(minimum half length, minimum half width) and the maximum half extent, metres.
+def check_seed(seed: Any, name: str = "seed") -> int | None:
+    """A seed: None or a non-negative integer (NumPy integers too; not a bool, a float, a
+    string or a list, which NumPy would take as entropy of another kind)."""
+    if seed is None:
+        return None
+    if not isinstance(seed, Integral) or isinstance(seed, (bool, np.bool_)):
+        raise TypeError(f"{name} must be None or a non-negative integer, got {seed!r}")
+    if seed < 0:
+        raise ValueError(f"{name} must be None or a non-negative integer, got {seed!r}")
+    return int(seed)
 
-    The minimum leaves a field of at least 2 m around the goal mouth (``Scene.set_pitch``).
+
+def pitch_limits() -> tuple[tuple[float, float], float]:
+    """(minimum half length, minimum half width) and the maximum half length, metres.
+
+    The minimum leaves a field of at least 2 m around the goal mouth (``Scene.set_pitch``);
+    the maximum is the largest arena the env samples (``MAX_PITCH_HALF_SIZE``). A field is
+    never wider than long.
     """
     depth, half_goal, _ = constants.GOAL_SIZE
-    return (2 * depth + 1.0, half_goal + 2 * depth + 1.0), MAX_PITCH_HALF_SIZE
+    min_width = half_goal + 2 * depth + 1.0
+    return (min_width, min_width), MAX_PITCH_HALF_SIZE
 
 
 def check_pitch_half_size(value: Any, allow_none: bool = True) -> tuple[float, float] | None:
-    """Arena half extents ``(length, width)`` in metres, within ``pitch_limits()``."""
+    """Arena half extents ``(length, width)`` in metres, within ``pitch_limits()``:
+    ``min <= half_width <= half_length <= MAX_PITCH_HALF_SIZE``."""
     if value is None and allow_none:
         return None
     (min_length, min_width), largest = pitch_limits()
-    accepted = (f"(half_length, half_width) in metres, half_length in [{min_length:.2f}, "
-                f"{largest}], half_width in [{min_width:.2f}, {largest}]")
+    accepted = (f"(half_length, half_width) in metres with {min_width:.2f} <= half_width <= "
+                f"half_length <= {largest} (the largest arena the env samples; a field is "
+                "longer than wide)")
     try:
         length, width = value
     except (TypeError, ValueError):
@@ -104,7 +129,7 @@ def check_pitch_half_size(value: Any, allow_none: bool = True) -> tuple[float, f
     if not (_is_real(length) and _is_real(width)):
         raise TypeError(f"pitch_half_size must be {accepted}, got {value!r}")
     length, width = float(length), float(width)
-    if not (min_length <= length <= largest and min_width <= width <= largest):
+    if not (min_length <= length <= largest and min_width <= width <= length):
         raise ValueError(f"pitch_half_size must be {accepted}, got {value!r}")
     return length, width
 

@@ -70,7 +70,7 @@ from football_env.parallel_env import FootballParallelEnv, agent_names
 from football_env.rewards import CHANNELS, channel_key
 from football_env.scenarios import with_scenario
 from football_env.scene import near_goal
-from football_env.validation import check_actions
+from football_env.validation import check_actions, check_seed
 
 if TYPE_CHECKING:
     from football_env.processes import MatchProcesses
@@ -134,15 +134,20 @@ def replicate(template, n: int, chunks: Sequence[np.ndarray], replica: Callable)
 
 
 def seed_list(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
-    """Gymnasium's vector seeding: ``None`` for all, ``s`` as ``s, s + 1, ...``, or one per env."""
+    """Gymnasium's vector seeding: ``None`` for all, ``s`` as ``s, s + 1, ...``, or one per env
+    (each None or a non-negative integer, ``validation.check_seed``)."""
+    accepted = f"None, a non-negative integer or a list of {n} of them"
     if seed is None:
         return [None] * n
-    if isinstance(seed, (int, np.integer)):
-        return [int(seed) + i for i in range(n)]
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        return [check_seed(seed) + i for i in range(n)]
+    if isinstance(seed, (str, bytes, bool, np.bool_)) or not isinstance(seed, (Sequence,
+                                                                            np.ndarray)):
+        raise TypeError(f"seed must be {accepted}, got {seed!r}")
     seeds = list(seed)
     if len(seeds) != n:
-        raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {len(seeds)}")
-    return seeds
+        raise ValueError(f"seed must be {accepted}, got a list of {len(seeds)}")
+    return [check_seed(s, f"seed[{i}]") for i, s in enumerate(seeds)]
 
 
 def reset_mask(options: dict | None, n: int) -> tuple[np.ndarray, dict | None]:
@@ -280,6 +285,9 @@ class MatchBatch(BatchResults):
         """Resets the matches where ``reset`` (kick-offs placed by ``placement``, checked by
         ``check_placement``), steps those where ``step`` with their rows of ``actions``
         (N, P, A) (validated and clipped: ``check_actions``), in parallel."""
+        if placement:  # every match's placement checked before any match changes
+            for j in np.flatnonzero(reset):
+                self.games[j].check_reset(self.rngs[j], placement)
         self._placement = placement
         self._reset[:] = reset
         self._step[:] = step & ~self._reset
@@ -455,6 +463,10 @@ class FootballSelfPlayVectorEnv(_Autoreset):
         n = self.num_envs
         mask, placement = self._reset_options(options)
         seeds = [s if m else None for s, m in zip(seed_list(seed, n), mask)]
+        if placement and isinstance(self.batch, MatchBatch):  # rejected before any change
+            for j in np.flatnonzero(mask):
+                rng = self.batch.rngs[j] if seeds[j] is None else np.random.default_rng(seeds[j])
+                self.batch.games[j].check_reset(rng, placement)
         self._seed(seeds)
         self.batch.run(mask, np.zeros(n, bool), None, placement)
         self._needs_reset[mask] = False
