@@ -174,11 +174,15 @@ class Stage3Run:
         if league_path.exists() and not resume:
             raise FileExistsError(f"{self.workdir} already holds a Stage 3 run: pass --resume "
                                   "to continue it, or choose another --workdir")
+        state = None
         if resume and league_path.exists():
             saved = load_config(self.workdir / CONFIG_FILE)
             # Budgets may be extended on resume; everything else comes from the saved run.
             saved.minutes, saved.max_env_steps = config.minutes, config.max_env_steps
             config = saved
+            # checked before anything is built or written
+            state = self._checked_state(read_json(league_path, MAX_LEAGUE_BYTES,
+                                                  "Stage 3 state"), config.population)
         self.config = config
         write_json(self.workdir / CONFIG_FILE, config.to_dict())
         self.show_progress = show_progress
@@ -216,8 +220,8 @@ class Stage3Run:
         self._past_specs: list[dict[str, Any]] = []  # their policy specs, in that order
         self.on_round: Callable[[Stage3Run], None] | None = None  # test / monitoring hook
         self._start = time.monotonic()  # run() restarts the clock
-        if resume and league_path.exists():
-            self._load(read_json(league_path, MAX_LEAGUE_BYTES, "Stage 3 state"))
+        if state is not None:
+            self._load(state)
         self.tb = _tensorboard(self.workdir / "tb", self.counters["env_steps"])
 
     # ------------------------------------------------------------------ construction
@@ -585,46 +589,53 @@ class Stage3Run:
             "logs": self.logs,
         }
 
-    def _load(self, state: dict[str, Any]) -> None:
-        """Restores ``league.json`` (``state``); a missing key, a wrong value or a path
-        leading out of the workdir is a ``ValueError`` naming the file, raised before the
-        run changes (files it names are read, and later deleted, only inside the workdir
-        and only under the names a run gives them)."""
+    def _checked_state(self, state: Any, population: int) -> dict[str, Any]:
+        """``league.json`` (``state``) interpreted and checked, changing nothing: a missing
+        key, a wrong value or a path leading out of the workdir is a ``ValueError`` naming
+        the file. Files it names are read, and later deleted, only inside the workdir and
+        only under the names a run gives them."""
         with reading(self.workdir / LEAGUE_FILE, "Stage 3 state"):
-            saved = dict(state["counters"])  # keys added since the run started keep 0
-            counters = {k: saved.get(k, v) for k, v in self.counters.items()}
+            counters = dict(state["counters"])
             if not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                        for v in counters.values()):
-                raise ValueError(f"counters must be numbers, got {state['counters']}")
+                raise ValueError(f"counters must be numbers, got {counters}")
             agent_files = [self._checked_agent_file(k, f)
                            for k, f in enumerate(state["agent_files"])]
-            if agent_files and len(agent_files) != self.config.population:
+            if agent_files and len(agent_files) != population:
                 raise ValueError(f"{len(agent_files)} agent files for a population of "
-                                 f"{self.config.population}")
-            past = [self._checked_past_file(rel) for rel in state.get("past", [])]
-            pool = {str(n): self._checked_pool_spec(spec) for n, spec in state["pool"].items()}
+                                 f"{population}")
             thetas = [dict(t) for t in state["thetas"]]
-            if len(thetas) != self.config.population:
-                raise ValueError(f"{len(thetas)} thetas for a population of "
-                                 f"{self.config.population}")
-            payoff = PayoffTable.from_state_dict(state["payoff"])
-            elo = EloTable.from_state_dict(state["elo"])
-            logs = {k: list(state["logs"].get(k, [])) for k in self.logs}
+            if len(thetas) != population:
+                raise ValueError(f"{len(thetas)} thetas for a population of {population}")
             rng = np.random.default_rng()
             rng.bit_generator.state = state["rng"]
             torch_rng = np.asarray(state["torch_rng"])
-            if (torch_rng.shape != tuple(torch.get_rng_state().shape)
-                    or torch_rng.dtype.kind not in "iu" or torch_rng.min() < 0
-                    or torch_rng.max() > 255):
-                raise ValueError(f"torch_rng must be {len(torch.get_rng_state())} bytes "
-                                 "(integers in [0, 255])")
-            torch_rng = torch.tensor(torch_rng, dtype=torch.uint8)
-        self._past_specs = [self._load_past(rel) for rel in past]
-        self.counters.update(counters)
-        self.thetas, self.payoff, self.elo, self.pool = thetas, payoff, elo, pool
-        self.rng.bit_generator.state = rng.bit_generator.state
-        torch.set_rng_state(torch_rng)
-        self.agent_files, self.past, self.logs = agent_files, past, logs
+            size = len(torch.get_rng_state())
+            if (torch_rng.shape != (size,) or torch_rng.dtype.kind not in "iu"
+                    or torch_rng.min() < 0 or torch_rng.max() > 255):
+                raise ValueError(f"torch_rng must be {size} bytes (integers in [0, 255])")
+            return {
+                "counters": counters, "agent_files": agent_files, "thetas": thetas,
+                "past": [self._checked_past_file(rel) for rel in state.get("past", [])],
+                "pool": {str(n): self._checked_pool_spec(spec)
+                         for n, spec in state["pool"].items()},
+                "payoff": PayoffTable.from_state_dict(state["payoff"]),
+                "elo": EloTable.from_state_dict(state["elo"]),
+                "logs": {str(k): list(v) for k, v in state["logs"].items()},
+                "rng": rng.bit_generator.state,
+                "torch_rng": torch.tensor(torch_rng, dtype=torch.uint8),
+            }
+
+    def _load(self, state: dict[str, Any]) -> None:
+        """Restores a state checked by :meth:`_checked_state`."""
+        self._past_specs = [self._load_past(rel) for rel in state["past"]]
+        self.counters.update(state["counters"])
+        self.thetas, self.payoff, self.elo = state["thetas"], state["payoff"], state["elo"]
+        self.pool, self.past = state["pool"], state["past"]
+        self.logs.update(state["logs"])
+        self.rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(state["torch_rng"])
+        self.agent_files = state["agent_files"]
         self._map_agents([(k, "load", (str(self.workdir / "agents" / f),))
                           for k, f in enumerate(self.agent_files)])
 
