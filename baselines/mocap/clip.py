@@ -70,10 +70,10 @@ class Clip:
 
 def check_clip_dt(dt, where: str) -> float:
     """``dt`` (s) if a finite number in (0, ``MAX_CLIP_DT``]; else a ``ValueError``."""
-    if not isinstance(dt, (int, float, np.floating, np.integer)) or isinstance(dt, bool) or not (
-            np.isfinite(dt) and 0 < dt <= MAX_CLIP_DT):
+    number = isinstance(dt, (int, float, np.floating, np.integer)) and not isinstance(dt, bool)
+    if not (number and np.isfinite(dt) and 0 < dt <= MAX_CLIP_DT):
         raise ValueError(f"{where}: dt must be a number of seconds in (0, {MAX_CLIP_DT}], "
-                         f"got {dt!r}")
+                         f"got {float(dt) if number else dt!r}")
     return float(dt)
 
 
