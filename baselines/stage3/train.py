@@ -595,6 +595,8 @@ class Stage3Run:
         the file. Files it names are read, and later deleted, only inside the workdir and
         only under the names a run gives them."""
         with reading(self.workdir / LEAGUE_FILE, "Stage 3 state"):
+            if not isinstance(state, dict):
+                raise ValueError(f"expected a JSON object, got {type(state).__name__}")
             counters = dict(state["counters"])
             if not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                        for v in counters.values()):

@@ -175,7 +175,7 @@ def test_drills_accept_empty_options():
     env = drills.ShootEnv(time_limit=3.0)
     a, _ = env.reset(seed=1, options={})
     b, _ = env.reset(seed=1, options=None)
-    np.testing.assert_array_equal(a, b)
+    _same([a], [b])
 
 
 def _vector_run(failed_call=None):
