@@ -171,3 +171,28 @@ def test_recipe_preset_from_the_command_line():
     assert cfg.data.max_seconds == 2.5 and cfg.data.clips == () and cfg.walker_version == "2019"
     assert t.timesteps % (t.n_envs * t.n_steps) == 0  # the budget is whole rollouts
     assert t.normalize_observations and t.select_every and t.stop_at_fraction == 0.95
+
+
+def test_a_resume_checkpoint_this_user_did_not_write_is_refused_unopened(snippet, tmp_path):
+    """An SB3 ``.zip`` copied from someone else (here: a pickle that would write a marker
+    file when unpickled) is refused before ``PPO.load`` opens it, naming the file."""
+    import pickle
+    import zipfile
+
+    marker = tmp_path / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    path = tmp_path / f"{snippet.name}.zip"
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("data", pickle.dumps(Payload()))
+    with pytest.raises(ValueError, match=rf"{snippet.name}\.zip: not signed by this user's key"
+                                         r".*delete it to train expert"):
+        train_expert(snippet, _config(timesteps=128), tmp_path)
+    assert not marker.exists()
+    # a checkpoint of this user's own run resumes (test_killed_and_resumed_... checks exactly)
+    path.unlink()
+    train_expert(snippet, _config(timesteps=128), tmp_path)
+    train_expert(snippet, _config(timesteps=256), tmp_path)
