@@ -84,15 +84,19 @@ class FootballParallelEnv(ParallelEnv):
       walker: "humanoid" (default) or "boxhead" (the paper's simple embodiment).
       walker_version: "2019" (default: dm_control soccer's CMU humanoid, the paper's
         1.5 m body) or "2020" (MoCapAct / CoMic's rescaled V2020 model: V2020 gains and
-        force limits, an actuator filter observed as ``actuator_activation``).
+        force limits, an actuator filter observed as ``actuator_activation``). Humanoid
+        only: with ``walker="boxhead"`` any other value than the default is an error.
       time_limit: seconds per episode (default 45 as in training; 90 to evaluate), at
         least one control step.
       terminate_on_goal: end the episode at the first goal (default: play continues).
       physics_timestep: seconds (default 0.005). control_timestep: seconds (default 0.03).
       flatten_observations: observations as one float32 ``Box`` per agent instead
         of a ``Dict`` (keys concatenated in ``observation_keys`` order).
-      pitch_half_size: fixed arena half extents (length, width) in metres; default
-        samples a new size per episode.
+      pitch_half_size: fixed arena half extents (length, width) in metres, with
+        4.05 <= width <= length <= 50.67 (``validation.pitch_limits``: a field at least
+        2 m around the goal mouth, longer than wide, at most the largest arena the
+        default samples: 11 v 11 at 350 m^2 per player); default samples a new size per
+        episode (100-350 m^2 per player at 4:3).
       spawner: kick-off placement ``spawner(game, rng)`` (default uniform, dm_control's).
       arena_frame: "heading" (default; goal and field corners as (forward, left) in
         the player's heading frame, exactly determined as the paper says) or
