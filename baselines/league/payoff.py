@@ -2,11 +2,15 @@
 
 Paper, appendix "Multi-Agent Population Fitness Measure": the ternary match outcome of
 agents ``(i, j)`` is modelled as a beta distribution ``B(alpha, beta)`` whose ``alpha``
-(``beta``) counts ``i``'s wins (losses) against ``j``; a draw counts towards both. Counts are
-exponentially decayed because the agents keep learning. The payoff ``M[i, j]`` is the mean of
-that beta distribution (with a ``B(1, 1)`` prior, so an unplayed pair is 0.5). The fitness is
-Nash averaging (Balduzzi et al. 2018, "Re-evaluating evaluation"): ``f = M p`` with ``p`` the
-maximum-entropy Nash equilibrium of the symmetric zero-sum meta-game, i.e. each agent's
+(``beta``) counts ``i``'s wins (losses) against ``j``; a draw counts towards both. "To account
+for the continual learning of agents, we exponentially decay the counts of pairwise win/loss
+results throughout training" (the paper gives no rate): here a pair's counts decay when that
+pair plays, by ``decay`` per match of the pair, so every pair keeps about
+``1 / (1 - decay)`` effective matches whatever the population size (``PAIR_DECAY`` = 0.95: 20;
+``benchmarks/payoff_decay.py`` simulates the choice, docs/league.md "Payoff decay"). The
+payoff ``M[i, j]`` is the mean of that beta distribution (with a ``B(1, 1)`` prior, so an
+unplayed pair is 0.5). The fitness is Nash averaging (Balduzzi et al. 2018, "Re-evaluating
+evaluation"): ``f = M p`` with ``p`` the maximum-entropy Nash equilibrium of the symmetric zero-sum meta-game, i.e. each agent's
 expected win rate against the Nash mixture; agents in the Nash support have fitness 0.5.
 
 Solving for ``p`` (:func:`max_entropy_nash`), all with SciPy:
@@ -28,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+#: Decay of a pair's counts per match of that pair (``benchmarks/payoff_decay.py``).
+PAIR_DECAY = 0.95
 #: Tolerance on the equilibrium constraints ``A^T p >= v* - tol``.
 NASH_TOLERANCE = 1e-7
 #: Largest-possible Nash mass below which an agent is outside the support.
@@ -127,12 +133,13 @@ class PayoffTable:
     """Decayed win / loss counts between population members, and the payoff they imply.
 
     ``record(i, j, result)`` adds one match with ``result`` +1 / 0 / -1 from ``i``'s side
-    (``i == j`` is self-play); before counting, all counts are multiplied by ``decay``
-    (exponential forgetting per recorded match). Counts are kept symmetric
-    (``wins[i, j] == losses[j, i]``), so ``payoff() + payoff().T == 1``.
+    (``i == j`` is self-play); before counting, the counts of that pair (``[i, j]`` and
+    ``[j, i]``) are multiplied by ``decay`` (exponential forgetting per match of the pair;
+    other pairs keep theirs). Counts are kept symmetric (``wins[i, j] == losses[j, i]``), so
+    ``payoff() + payoff().T == 1``.
     """
 
-    def __init__(self, size: int, decay: float = 0.99, prior: float = 1.0) -> None:
+    def __init__(self, size: int, decay: float = PAIR_DECAY, prior: float = 1.0) -> None:
         if size < 1:
             raise ValueError("a payoff table needs at least one agent")
         if not 0 < decay <= 1:
@@ -151,8 +158,12 @@ class PayoffTable:
     def record(self, i: int, j: int, result: int) -> None:
         if result not in (-1, 0, 1):
             raise ValueError(f"match result must be +1, 0 or -1, got {result!r}")
-        self.wins *= self.decay
-        self.losses *= self.decay
+        if not (0 <= i < self.size and 0 <= j < self.size):
+            raise ValueError(f"agents must lie in [0, {self.size}), got ({i}, {j})")
+        for counts in (self.wins, self.losses):
+            counts[i, j] *= self.decay
+            if i != j:
+                counts[j, i] *= self.decay
         pairs = [(i, j, result), (j, i, -result)] if i != j else [(i, i, result)]
         for a, b, r in pairs:
             if r >= 0:
@@ -163,6 +174,11 @@ class PayoffTable:
             self.wins[i, i] += result < 0
             self.losses[i, i] += result > 0
         self.matches += 1
+
+    def evidence(self) -> np.ndarray:
+        """``wins + losses``: the decayed counts behind each entry beyond the prior (one per
+        decisive match, two per draw)."""
+        return self.wins + self.losses
 
     def payoff(self) -> np.ndarray:
         """``M[i, j]``: mean of ``B(prior + wins, prior + losses)``, i's win rate against j."""

@@ -13,6 +13,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from baselines.league.payoff import PAIR_DECAY
 from baselines.league.pbt import PBTConfig, football_hyper_specs
 from baselines.mpo.config import RewardChannel
 from baselines.mpo.football import FOOTBALL_CHANNELS
@@ -77,7 +78,7 @@ class Stage3Config:
     training_bots: tuple[str, ...] = ()
 
     # --- League bookkeeping.
-    payoff_decay: float = 0.99  # per recorded match
+    payoff_decay: float = PAIR_DECAY  # per match of the pair (baselines.league.payoff)
     elo_k: float = 16.0
     checkpoint_every_matches: int = 1
     checkpoint_replay: bool = True

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.league.payoff import PayoffTable, game_value, max_entropy_nash, nash_averaging
+from baselines.league.payoff import (
+    PAIR_DECAY,
+    PayoffTable,
+    game_value,
+    max_entropy_nash,
+    nash_averaging,
+)
+from benchmarks.payoff_decay import GLOBAL_DECAY, always_winner, tracking
 
 # Win rates of rock, paper, scissors against each other (row beats column with prob. M).
 RPS = np.array([[0.5, 0.0, 1.0],
@@ -102,3 +109,35 @@ def test_reset_agent_and_state_round_trip():
     np.testing.assert_allclose(t2.payoff()[:, 1], 0.5)
     with pytest.raises(ValueError, match=r"\+1, 0 or -1"):
         t.record(0, 1, 2)
+
+
+def test_only_the_pair_that_plays_forgets():
+    t = PayoffTable(4, decay=0.5)
+    t.record(2, 3, +1)
+    for _ in range(5):
+        t.record(0, 1, 0)  # other pairs' matches leave (2, 3) alone
+    assert t.wins[2, 3] == pytest.approx(1.0) and t.losses[3, 2] == pytest.approx(1.0)
+    assert t.evidence()[0, 1] == pytest.approx(2 * (1 + 0.5 + 0.25 + 0.125 + 0.0625))
+    with pytest.raises(ValueError, match=r"agents must lie in \[0, 4\)"):
+        t.record(0, 4, 1)
+
+
+def test_pair_decay_keeps_a_decisive_winner_visible_at_population_16():
+    """benchmarks/payoff_decay.py: after 4000 matches among 16 agents an agent that beats
+    everyone had a mean payoff of 0.63 under the old rule (every count decayed by 0.99 at
+    every match: under one effective match per pair) and 0.94 with PAIR_DECAY (16 matches
+    per pair), its Nash-fitness lead over the others 0.13 against 0.44."""
+    old = always_winner(16, "global", GLOBAL_DECAY, 4000, seed=0)
+    new = always_winner(16, "pair", PAIR_DECAY, 4000, seed=0)
+    assert old["winner_payoff"] < 0.7 and old["evidence"] < 1.5
+    assert new["winner_payoff"] > 0.92 and 12 < new["evidence"] < 20
+    assert new["nash_gap"] > 0.4 > 0.2 > old["nash_gap"]
+
+
+def test_pair_decay_tracks_a_strength_change_within_tens_of_pair_matches():
+    """Population 4, 500 matches of losing, then winning: the mean payoff passes 0.5 after
+    about 13 matches of a pair (1 / (1 - 0.95) = 20 effective matches are remembered)."""
+    row = tracking(4, "pair", PAIR_DECAY, 500, seed=0)
+    assert 8 <= row["tracking_pair"] <= 20
+    slow = tracking(4, "pair", 0.99, 500, seed=0)
+    assert slow["tracking_pair"] > 2 * row["tracking_pair"]
