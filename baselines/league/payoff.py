@@ -6,12 +6,13 @@ agents ``(i, j)`` is modelled as a beta distribution ``B(alpha, beta)`` whose ``
 for the continual learning of agents, we exponentially decay the counts of pairwise win/loss
 results throughout training" (the paper gives no rate): here a pair's counts decay when that
 pair plays, by ``decay`` per match of the pair, so every pair keeps about
-``1 / (1 - decay)`` effective matches whatever the population size (``PAIR_DECAY`` = 0.95: 20;
-``benchmarks/payoff_decay.py`` simulates the choice, docs/league.md "Payoff decay"). The
-payoff ``M[i, j]`` is the mean of that beta distribution (with a ``B(1, 1)`` prior, so an
-unplayed pair is 0.5). The fitness is Nash averaging (Balduzzi et al. 2018, "Re-evaluating
-evaluation"): ``f = M p`` with ``p`` the maximum-entropy Nash equilibrium of the symmetric zero-sum meta-game, i.e. each agent's
-expected win rate against the Nash mixture; agents in the Nash support have fitness 0.5.
+``1 / (1 - decay)`` effective matches whatever the population size (``PAIR_DECAY`` = 0.95:
+20; ``benchmarks/payoff_decay.py`` simulates the choice, docs/league.md "Payoff decay").
+The payoff ``M[i, j]`` is the mean of that beta distribution (with a ``B(1, 1)`` prior, so
+an unplayed pair is 0.5). The fitness is Nash averaging (Balduzzi et al. 2018,
+"Re-evaluating evaluation"): ``f = M p`` with ``p`` the maximum-entropy Nash equilibrium of
+the symmetric zero-sum meta-game, i.e. each agent's expected win rate against the Nash
+mixture; agents in the Nash support have fitness 0.5.
 
 Solving for ``p`` (:func:`max_entropy_nash`), all with SciPy:
 
