@@ -5,7 +5,9 @@ so a copied folder could run code. Such a file is written with :func:`signed_wri
 only after :func:`check_signature`: an HMAC-SHA256 of its bytes under a key private to the
 user (``resume.key`` in the user's data folder, mode 0600, made on first use; or the file
 ``$HUMANOID_FOOTBALL_RESUME_KEY`` names) sits beside it in ``<file>.sig``. A file copied from
-someone else, or edited, has no valid signature and is refused before it is opened.
+someone else, or edited, has no valid signature and is refused before it is opened. Jobs
+spread over several machines (a Ray cluster) need one key: point ``$HUMANOID_FOOTBALL_RESUME_KEY``
+at a key file every machine reads.
 """
 
 from __future__ import annotations

@@ -616,12 +616,17 @@ class Stage3Run:
             if (torch_rng.shape != (size,) or torch_rng.dtype.kind not in "iu"
                     or torch_rng.min() < 0 or torch_rng.max() > 255):
                 raise ValueError(f"torch_rng must be {size} bytes (integers in [0, 255])")
+            payoff = PayoffTable.from_state_dict(state["payoff"])
+            square = (population, population)
+            if payoff.wins.shape != square or payoff.losses.shape != square or not (
+                    np.isfinite(payoff.wins).all() and np.isfinite(payoff.losses).all()):
+                raise ValueError(f"payoff wins and losses must be finite {square} tables")
             return {
                 "counters": counters, "agent_files": agent_files, "thetas": thetas,
                 "past": [self._checked_past_file(rel) for rel in state.get("past", [])],
                 "pool": {str(n): self._checked_pool_spec(spec)
                          for n, spec in state["pool"].items()},
-                "payoff": PayoffTable.from_state_dict(state["payoff"]),
+                "payoff": payoff,
                 "elo": EloTable.from_state_dict(state["elo"]),
                 "logs": {str(k): list(v) for k, v in state["logs"].items()},
                 "rng": rng.bit_generator.state,

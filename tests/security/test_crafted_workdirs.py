@@ -73,6 +73,11 @@ def _cases(victim):
                                                      "agent_2.1.pt"]),
                                  "league.json", "3 agent files for a population of 2"),
         "missing key": (drop("thetas"), "league.json", "key 'thetas' is missing"),
+        "payoff of another size": (league(payoff={"decay": 0.99, "prior": 1.0, "matches": 0,
+                                                  "wins": [[0.0] * 3] * 3,
+                                                  "losses": [[0.0] * 3] * 3}),
+                                   "league.json", "payoff wins and losses must be finite "
+                                                  "(2, 2) tables"),
         "bad torch_rng": (league(torch_rng=[1, 2, 3]), "league.json",
                           f"torch_rng must be {len(torch.get_rng_state())} bytes"),
         "torch_rng out of range": (league(torch_rng=[300] * len(torch.get_rng_state())),
