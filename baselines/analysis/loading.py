@@ -19,7 +19,6 @@ is read with ``torch.load(weights_only=True)``.
 from __future__ import annotations
 
 import importlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from baselines.analysis.agent import MPOPolicy
+from baselines.common.files import MAX_STATE_JSON_BYTES, inside, read_json
 from baselines.policy import Policy
 
 RUN_CONFIG, RUN_LEAGUE = "config.json", "league.json"  # baselines.stage3.train's file names
@@ -45,10 +45,11 @@ class AgentInfo:
 
 
 def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path}: cannot read it ({error})") from error
+    """A JSON object from ``path`` (``files.read_json``: capped, one-line errors)."""
+    value = read_json(path, MAX_STATE_JSON_BYTES)
+    if not isinstance(value, dict):
+        raise ValueError(f"{path}: expected a JSON object, got {type(value).__name__}")
+    return value
 
 
 def _agent_name(path: Path) -> str:
@@ -72,7 +73,8 @@ def top_agent_file(run: str | Path) -> Path:
 
     run = Path(run)
     league = _read_json(run / RUN_LEAGUE)
-    files = {_agent_name(Path(f)): run / "agents" / f for f in league.get("agent_files", [])}
+    files = {_agent_name(Path(f)): inside(run / "agents", f, f"agent file of {run / RUN_LEAGUE}")
+             for f in league.get("agent_files", [])}
     ratings = league.get("elo", {}).get("ratings", {})
     rated = [n for n in files if n in ratings]
     if not rated:

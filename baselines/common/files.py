@@ -112,6 +112,8 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
 
 #: Largest JSON file ``read_json`` reads unless told otherwise (bytes).
 MAX_JSON_BYTES = 64 << 20
+#: Largest JSON state file of a long job (a Stage 3 ``league.json``, whose logs grow).
+MAX_STATE_JSON_BYTES = 256 << 20
 #: Largest total of the arrays an npz may declare for ``check_npz`` unless told otherwise.
 MAX_NPZ_BYTES = 2 << 30
 #: A plain file name: letters, digits, ``_ - . +``, not starting with a dot.

@@ -48,6 +48,7 @@ import numpy as np
 import torch
 
 from baselines.common.files import (
+    MAX_STATE_JSON_BYTES,
     atomic_path,
     inside,
     read_json,
@@ -71,8 +72,6 @@ from baselines.stage3.config import Stage3Config
 
 LEAGUE_FILE = "league.json"
 CONFIG_FILE = "config.json"
-#: Largest ``league.json`` a resume reads (bytes): its logs grow with the run.
-MAX_LEAGUE_BYTES = 256 << 20
 #: The only files a run deletes: its own agent checkpoints and past opponents.
 _AGENT_FILE = re.compile(r"agent_(\d+)\.(\d+)\.pt")
 _PAST_FILE = re.compile(r"past/past_\d+\.safetensors")
@@ -181,7 +180,7 @@ class Stage3Run:
             saved.minutes, saved.max_env_steps = config.minutes, config.max_env_steps
             config = saved
             # checked before anything is built or written
-            state = self._checked_state(read_json(league_path, MAX_LEAGUE_BYTES,
+            state = self._checked_state(read_json(league_path, MAX_STATE_JSON_BYTES,
                                                   "Stage 3 state"), config.population)
         self.config = config
         write_json(self.workdir / CONFIG_FILE, config.to_dict())

@@ -152,3 +152,16 @@ def test_crafted_stage3_workdirs(tmp_path):
     assert not failures, "\n".join(failures)
     assert tree(tmp_path) == before  # nothing written, moved or deleted, in or out
     assert all((victim / n).read_bytes() == b"precious" for n in ("x.pt", "x.safetensors"))
+
+
+@pytest.mark.parametrize("agent_file", ["../../victim/x.pt", "/etc/passwd"])
+def test_analysis_opens_only_agent_files_inside_the_run(tmp_path, agent_file):
+    from baselines.analysis.loading import top_agent_file
+
+    (tmp_path / "agents").mkdir()
+    (tmp_path / "config.json").write_text("{}")
+    (tmp_path / "league.json").write_text(json.dumps(
+        {"agent_files": [agent_file], "elo": {"ratings": {agent_file.split(".")[0]: 1.0}}}))
+    with pytest.raises(ValueError, match=f"agent file of {tmp_path / 'league.json'} "
+                                         f"'{agent_file}' (leads outside|is absolute)"):
+        top_agent_file(tmp_path)
