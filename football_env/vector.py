@@ -423,7 +423,10 @@ class FootballSelfPlayVectorEnv(_Autoreset):
 
     ``reset(seed, options)``: ``options`` may hold ``reset_mask`` (Gymnasium's) and the
     kick-off placement of ``FootballParallelEnv.reset`` (the same for every match reset,
-    as ``SyncVectorEnv`` passes it to each sub-env).
+    as ``SyncVectorEnv`` passes it to each sub-env). A rejected seed or placement raises
+    before any match changes (with ``num_processes`` > 1, before any match of a process
+    changes: a placement that fits some matches' pitches and not others' may leave other
+    processes' matches reset).
     ``step(actions)``: actions (num_envs, num_agents, 56) in [-1, 1]. Returns
     observations {key: (num_envs, num_agents, ...)} float32 (or (num_envs, num_agents,
     size) with ``flatten_observations``), rewards (num_envs, num_agents) float64 (the
