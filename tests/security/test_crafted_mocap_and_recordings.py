@@ -3,6 +3,7 @@ ragged AMC, bad ASF): each gives a one-line error naming the file, within ``CAP_
 
 from __future__ import annotations
 
+import json
 import struct
 import zipfile
 import zlib
@@ -56,6 +57,10 @@ def zip_bomb(path, gib: float = 1.5) -> int:
         end_cd = f.tell()
         f.write(struct.pack("<4s4H2LH", b"PK\x05\x06", 0, 0, 1, 1, end_cd - offset_cd,
                             offset_cd, 0))
+    with zipfile.ZipFile(path, "a") as z, z.open("header.npy", "w") as f:  # a valid header
+        np.lib.format.write_array(f, np.array(json.dumps(
+            {"format_version": 1, "agents": ["home_0", "away_0"], "team_size": 1,
+             "control_timestep": 0.03, "reward_names": [], "metadata": {}})))
     return size
 
 
