@@ -56,7 +56,15 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
 
 def _umask() -> int:
-    """The process umask (read by setting it, then putting it back)."""
+    """The process umask: from ``/proc/self/status`` where Linux gives it (no change to the
+    process), else by setting it and putting it back."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
@@ -112,6 +120,8 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
 
 #: Largest JSON file ``read_json`` reads unless told otherwise (bytes).
 MAX_JSON_BYTES = 64 << 20
+#: Largest JSON state file of a long job (a Stage 3 ``league.json``, whose logs grow).
+MAX_STATE_JSON_BYTES = 256 << 20
 #: Largest total of the arrays an npz may declare for ``check_npz`` unless told otherwise.
 MAX_NPZ_BYTES = 2 << 30
 #: A plain file name: letters, digits, ``_ - . +``, not starting with a dot.

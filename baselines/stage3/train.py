@@ -48,6 +48,7 @@ import numpy as np
 import torch
 
 from baselines.common.files import (
+    MAX_STATE_JSON_BYTES,
     atomic_path,
     inside,
     read_json,
@@ -71,8 +72,6 @@ from baselines.stage3.config import Stage3Config
 
 LEAGUE_FILE = "league.json"
 CONFIG_FILE = "config.json"
-#: Largest ``league.json`` a resume reads (bytes): its logs grow with the run.
-MAX_LEAGUE_BYTES = 256 << 20
 #: The only files a run deletes: its own agent checkpoints and past opponents.
 _AGENT_FILE = re.compile(r"agent_(\d+)\.(\d+)\.pt")
 _PAST_FILE = re.compile(r"past/past_\d+\.safetensors")
@@ -181,7 +180,7 @@ class Stage3Run:
             saved.minutes, saved.max_env_steps = config.minutes, config.max_env_steps
             config = saved
             # checked before anything is built or written
-            state = self._checked_state(read_json(league_path, MAX_LEAGUE_BYTES,
+            state = self._checked_state(read_json(league_path, MAX_STATE_JSON_BYTES,
                                                   "Stage 3 state"), config.population)
         self.config = config
         write_json(self.workdir / CONFIG_FILE, config.to_dict())
@@ -616,12 +615,17 @@ class Stage3Run:
             if (torch_rng.shape != (size,) or torch_rng.dtype.kind not in "iu"
                     or torch_rng.min() < 0 or torch_rng.max() > 255):
                 raise ValueError(f"torch_rng must be {size} bytes (integers in [0, 255])")
+            payoff = PayoffTable.from_state_dict(state["payoff"])
+            square = (population, population)
+            if payoff.wins.shape != square or payoff.losses.shape != square or not (
+                    np.isfinite(payoff.wins).all() and np.isfinite(payoff.losses).all()):
+                raise ValueError(f"payoff wins and losses must be finite {square} tables")
             return {
                 "counters": counters, "agent_files": agent_files, "thetas": thetas,
                 "past": [self._checked_past_file(rel) for rel in state.get("past", [])],
                 "pool": {str(n): self._checked_pool_spec(spec)
                          for n, spec in state["pool"].items()},
-                "payoff": PayoffTable.from_state_dict(state["payoff"]),
+                "payoff": payoff,
                 "elo": EloTable.from_state_dict(state["elo"]),
                 "logs": {str(k): list(v) for k, v in state["logs"].items()},
                 "rng": rng.bit_generator.state,
