@@ -12,11 +12,15 @@ Stages and where they write (each stage resumes or skips what it already finishe
 2. ``DIR/priors/<drill>.safetensors``: ``python -m baselines.stage2 --workdir DIR`` (drill
    experts by PBT in the decoder's latent space, distilled into drill priors; its own
    bookkeeping also lives in ``DIR``).
-3. ``DIR/stage3``: ``baselines.stage3`` on the humanoid in the latent space, regularised
-   toward the four drill priors: ``elo.csv``, ``fitness.csv``, ``payoff.csv``,
-   ``elo.png``, ``payoff.png``, ``summary.json``.
+3. ``DIR/stage3``: ``python -m baselines.stage3 --preset paper`` on the humanoid in the
+   latent space of Stage 1's decoder, regularised toward Stage 2's four drill priors:
+   ``elo.csv``, ``fitness.csv``, ``payoff.csv``, ``elo.png``, ``payoff.png``,
+   ``summary.json``, ``policies/agent_<i>.json`` (every agent as one agent file).
 
-``--preset paper`` selects every stage's paper-scale configuration (weeks of compute).
+``--preset paper`` (the default and only choice) selects every stage's paper configuration
+(Stage 1 ``--preset paper``, Stage 2 ``--preset paper``, Stage 3 ``--preset paper``; weeks
+of compute); ``--tiny`` shrinks each of them to CI scale while keeping the paper's setup
+(NPMP latent actions, drill priors, 2v2 humanoids, LSTM agents).
 """
 
 from __future__ import annotations
@@ -64,7 +68,8 @@ def run_stage2(workdir: Path, decoder: Path, tiny: bool, preset: str) -> list[Pa
             "stage 2 is not available: baselines.stage2.cli.main is missing from this "
             f"checkout ({error}); it should write {', '.join(p.name for p in priors)} "
             "under DIR/priors") from error
-    args = ["--workdir", str(workdir), "--decoder", str(decoder), "--no-progress"]
+    args = ["--workdir", str(workdir), "--decoder", str(decoder), "--no-progress",
+            "--preset", preset]
     if tiny:
         args.append("--tiny")
     stage2(args)
@@ -79,8 +84,9 @@ def run_stage3(workdir: Path, decoder: Path | None, priors: list[Path], tiny: bo
     from baselines.stage3.cli import main as stage3
 
     args = ["--workdir", str(workdir / "stage3"), "--walker", "humanoid", "--backend", backend,
-            "--no-progress"]
-    args += ["--tiny"] if tiny else ["--preset", preset]
+            "--no-progress", "--preset", preset]
+    if tiny:
+        args.append("--tiny")
     if decoder is not None:
         args += ["--decoder", str(decoder)]
     if priors:

@@ -10,7 +10,10 @@
 * a trained team shipped with the package (``SHIPPED``: ``league_boxhead``), an exported
   policy in ``football_env/data``;
 * a path to an exported policy (``NAME.json`` + ``NAME.safetensors``), loaded in NumPy with
-  ``baselines.policy.load_policy`` (imported only then; no torch needed).
+  ``baselines.policy.load_policy`` (imported only then; no torch needed). A policy that acts
+  in the NPMP latent space (paper Sec. 3.2; 60-d motor intentions) plays an env of joint
+  controls through the decoder its file names (:class:`DecodedPolicy`), and an env that
+  already takes latents (``wrappers.NPMPLatentActionParallel``) directly.
 
 Used by the main command (``python -m football_env --home ... --away ...``) and the league's
 evaluator pool.
@@ -63,8 +66,19 @@ POLICIES: dict[str, str] = {
     "league_boxhead": "trained BoxHead 1v1 player: the top agent of a Stage 3 league run "
                       "(package data; provenance in its JSON, results in docs/league.md)",
 }
-#: Registered names that are exported policies shipped in ``football_env/data``.
-SHIPPED = ("league_boxhead",)
+_DATA = Path(__file__).parent / "data"
+#: Registered names that are exported policies shipped in ``football_env/data``: every
+#: ``NAME.json`` + ``NAME.safetensors`` pair there (a player shipped later, e.g. a trained
+#: humanoid team, is registered by adding its files; its JSON ``description`` describes it).
+SHIPPED = tuple(sorted(p.stem for p in _DATA.glob("*.json")
+                       if p.with_suffix(".safetensors").is_file()))
+for _name in SHIPPED:
+    if _name not in POLICIES:
+        try:
+            _description = json.loads((_DATA / f"{_name}.json").read_text()).get("description")
+        except (OSError, ValueError, AttributeError):
+            _description = None
+        POLICIES[_name] = str(_description or "trained player shipped with the package")
 
 
 def shipped_policy_path(name: str) -> Path:
@@ -82,6 +96,24 @@ def shipped_policy_fits(name: str, walker: str, team_size: int) -> bool:
         return False
     meta = json.loads(path.read_text())
     return meta.get("walker") == walker and int(meta.get("team_size", team_size)) == team_size
+
+
+class DecodedPolicy:
+    """A latent-space policy playing joint controls: ``policy(observation)`` is the latent
+    ``z_t``, decoded with the observation's proprioception by the policy's NPMP decoder."""
+
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+        self.metadata = getattr(policy, "metadata", {})
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        return self.policy.decode(self.policy(observation), observation)
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def __repr__(self) -> str:
+        return f"DecodedPolicy({getattr(self.policy, 'name', self.policy)!r})"
 
 
 def _walker_of(env: Any) -> str | None:
@@ -130,14 +162,14 @@ def resolve_policy(spec: str, env: Any, agent: str, seed: int | None = None) -> 
         if not stem.with_suffix(".json").exists():
             raise FileNotFoundError(f"policy file {str(stem.with_suffix('.json'))!r} not found")
         policy = load_policy_file(stem.with_suffix(".json"))
-        _check_policy_fits(policy, env, agent, spec)
-        return policy
+        return _check_policy_fits(policy, env, agent, spec)
     raise ValueError(f"unknown policy {spec!r}: expected one of {sorted(POLICIES)} or the "
                      "path of an exported policy (NAME.json next to NAME.safetensors)")
 
 
-def _check_policy_fits(policy: Any, env: Any, agent: str, spec: str) -> None:
-    """Compares an exported policy's metadata (if it has any) with the env."""
+def _check_policy_fits(policy: Any, env: Any, agent: str, spec: str) -> Policy:
+    """Compares an exported policy's metadata (if it has any) with the env; returns the policy
+    to play (a latent policy on joint controls: decoded, :class:`DecodedPolicy`)."""
     metadata = getattr(policy, "metadata", None) or {}
     walker = _walker_of(env)
     if walker and metadata.get("walker") not in (None, walker):
@@ -148,9 +180,22 @@ def _check_policy_fits(policy: Any, env: Any, agent: str, spec: str) -> None:
         raise ValueError(f"policy {spec!r} was trained in teams of {metadata['team_size']}; "
                          f"the env's team_size is {team_size} (its observations differ)")
     size = metadata.get("action_size")
-    shape = env.action_space(agent).shape
-    if size is not None and (int(size),) != tuple(shape):
-        raise ValueError(f"policy {spec!r} outputs {size} actions; {agent} takes {shape}")
+    shape = tuple(env.action_space(agent).shape)
+    if size is None or (int(size),) == shape:
+        return policy
+    if metadata.get("action_space") == "npmp_latent" and metadata.get("decoder"):
+        decoder = policy.decoder  # found and hash-checked (baselines.policy.decoders)
+        version = getattr(getattr(env, "unwrapped", env), "walker_version", None)
+        if (decoder.action_size,) != shape:
+            raise ValueError(f"policy {spec!r} decodes its latents to {decoder.action_size} "
+                             f"controls; {agent} takes {shape}")
+        if version is not None and str(version) != str(decoder.metadata["walker_version"]):
+            raise ValueError(f"policy {spec!r} acts through a decoder of the "
+                             f"{decoder.metadata['walker_version']} humanoid; the env's is "
+                             f"{version} (pass --walker-version "
+                             f"{decoder.metadata['walker_version']})")
+        return DecodedPolicy(policy)
+    raise ValueError(f"policy {spec!r} outputs {size} actions; {agent} takes {shape}")
 
 
 def team_policies(specs: str, env: Any, team: str, seed: int | None = None

@@ -93,6 +93,22 @@ def step(policy: Policy, observations: Observation, state: State) -> PolicyStep:
     return PolicyStep(mean, std, tuple(nxt), core, values)
 
 
+def acts_through_decoder(policy: Policy) -> bool:
+    """Whether ``policy`` acts in an NPMP latent space (its file's ``action_space``)."""
+    meta = getattr(policy, "metadata", None) or {}
+    return meta.get("action_space") == "npmp_latent"
+
+
+def env_actions(policy: Policy, action: np.ndarray, observations: Observation) -> np.ndarray:
+    """(B, A) actions of ``policy``'s own space -> what the football env takes: clipped to
+    [-1, 1] joint controls, or latents decoded through the policy's decoder (batched
+    ``observations`` give the proprioception)."""
+    if acts_through_decoder(policy):
+        return np.asarray(policy.decode(np.asarray(action, np.float32), observations),
+                          np.float32)
+    return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+
 def gaussian_kl(mean_p: np.ndarray, std_p: np.ndarray, mean_q: np.ndarray,
                 std_q: np.ndarray) -> np.ndarray:
     """KL(N(mean_p, std_p) || N(mean_q, std_q)) of diagonal Gaussians, summed over the last
@@ -199,6 +215,50 @@ class MPOPolicy:
                 critic.load_state_dict(state["critic"])
         return cls(policy, critic, [c.name for c in config.channels],
                    [c.alpha for c in config.channels], **kwargs)
+
+    @classmethod
+    def from_policy_file(cls, source: Any, **kwargs: Any) -> MPOPolicy:
+        """The torch networks of a loaded policy file (``baselines.policy.load_policy``) that
+        carries its critic, built from the file's own architecture (its ``mpo_config`` and
+        observation layout), never from a training configuration; ``decode`` and
+        ``metadata`` are the file's."""
+        import gymnasium as gym
+        import torch
+
+        from baselines.mpo.config import MPOConfig
+        from baselines.mpo.networks import CriticNetwork, PolicyNetwork
+
+        meta = source.metadata
+        config = MPOConfig.from_dict(meta["mpo_config"])
+        space = gym.spaces.Dict({k: gym.spaces.Box(-np.inf, np.inf, tuple(s), np.float32)
+                                 for k, s in meta["architecture"]["observation_shapes"].items()}
+                                ) if source.is_dict else gym.spaces.Box(
+            -np.inf, np.inf, tuple(meta["architecture"]["observation_shapes"]["observation"]),
+            np.float32)
+        bounded = meta["action_space"] == "joints"
+        size = int(meta["action_size"])
+        policy = PolicyNetwork(space, size, config, bounded=bounded)
+        policy.load_state_dict({k: torch.from_numpy(np.array(v)) for k, v in
+                                source.net.t.items()})
+        policy._std_scale = float(meta["architecture"]["std_scale"])
+        critic = None
+        if source.has_critic:
+            critic = CriticNetwork(space, size, config, bounded=bounded)
+            critic.load_state_dict({k: torch.from_numpy(np.array(v)) for k, v in
+                                    source.critic_tensors.items()})
+        info = meta.get("critic") or {}
+        out = cls(policy, critic, info.get("channels", ()), info.get("channel_weights"),
+                  **kwargs)
+        out.source = source
+        out.metadata = meta
+        return out
+
+    def decode(self, action: np.ndarray, observation: Any) -> np.ndarray:
+        """Latent actions -> joint controls through the policy file's decoder."""
+        source = getattr(self, "source", None)
+        if source is None:
+            raise ValueError("this MPOPolicy was not loaded from a policy file: no decoder")
+        return source.decode(action, observation)
 
     def initial_state(self, batch_size: int = 1) -> State:
         nets = [self.policy] + ([self.critic] if self.critic is not None else [])

@@ -2,18 +2,23 @@
 
 ``--agent`` takes (``load_agent``):
 
-* a Stage 3 workdir (``baselines.stage3``): its top agent by Elo (``league.json``), loaded from
-  ``agents/agent_<i>.<n>.pt`` with its multi-channel critic, so per-channel values exist;
-* one such agent file, ``RUN/agents/agent_<i>.<n>.pt`` (the run's ``config.json`` rebuilds it);
-* an exported policy (``NAME.json`` / ``NAME.safetensors``, e.g. ``RUN/best_agent.json``): a
-  ``NumpyPolicy``, without values (it carries no critic);
+* a Stage 3 workdir (``baselines.stage3``): its top agent by Elo (``league.json``), read from
+  the agent file the run exports at every checkpoint, ``RUN/policies/agent_<i>.json``, which
+  carries its multi-channel critic, so per-channel values exist;
+* an agent or policy file (``NAME.json`` / ``NAME.safetensors``: a Stage 3 agent, snapshot or
+  ``best_agent``, a Stage 2 expert or prior, any exported policy), read by the one loader
+  ``baselines.policy.load_policy``; with its critic (and torch) it becomes an
+  :class:`~baselines.analysis.agent.MPOPolicy` with values, else a ``NumpyPolicy`` without.
+  A latent-space agent keeps its own action space (the analyses read its latent
+  distribution) and acts in the env through the decoder its file names;
 * a ``baselines.mpo`` Trainer checkpoint (``checkpoint.pt`` or the folder holding it);
 * ``init`` / ``init:SEED``: a freshly initialised small LSTM agent, for smoke runs;
 * ``package.module:factory``: ``factory(observation_space, action_space)`` returns any policy.
 
-``agent_info`` reads, without building anything, the walker and team size the agent was
-trained with (the commands' defaults for ``--walker`` and ``--team-size``). Every torch file
-is read with ``torch.load(weights_only=True)``.
+No agent is rebuilt from a training configuration. ``agent_info`` reads, without building
+anything, the walker and team size the agent was trained with (the commands' defaults for
+``--walker`` and ``--team-size``). Every torch file is read with
+``torch.load(weights_only=True)``.
 """
 
 from __future__ import annotations
@@ -30,13 +35,14 @@ from baselines.analysis.agent import MPOPolicy
 from baselines.policy import Policy
 
 RUN_CONFIG, RUN_LEAGUE = "config.json", "league.json"  # baselines.stage3.train's file names
+RUN_POLICIES = "policies"  # RUN/policies/agent_<i>.json: every agent's exported file
 
 
 @dataclass(frozen=True)
 class AgentInfo:
     """What an agent spec says of the agent (None: the spec does not say)."""
 
-    kind: str  # "stage3", "policy_file", "checkpoint", "init" or "factory"
+    kind: str  # "policy_file", "checkpoint", "init" or "factory"
     walker: str | None = None
     walker_version: str | None = None
     team_size: int | None = None
@@ -52,7 +58,7 @@ def _read_json(path: Path) -> dict[str, Any]:
 
 
 def _agent_name(path: Path) -> str:
-    """``agent_2.7.pt`` -> ``agent_2``."""
+    """``agent_2.7.pt`` / ``agent_2.json`` -> ``agent_2``."""
     return path.name.split(".")[0]
 
 
@@ -60,27 +66,23 @@ def _is_run(path: Path) -> bool:
     return path.is_dir() and (path / RUN_LEAGUE).is_file() and (path / RUN_CONFIG).is_file()
 
 
-def _run_of(agent_file: Path) -> Path | None:
-    """The Stage 3 workdir holding ``RUN/agents/agent_<i>.<n>.pt``, if it is one."""
-    run = agent_file.parent.parent
-    return run if agent_file.parent.name == "agents" and _is_run(run) else None
-
-
 def top_agent_file(run: str | Path) -> Path:
-    """The file of a Stage 3 run's top agent by Elo (the agents ``league.json`` names)."""
+    """The exported file (``RUN/policies/agent_<i>.json``) of a Stage 3 run's top agent by Elo
+    among the agents ``league.json`` names."""
     from baselines.league.elo import top_k
 
     run = Path(run)
     league = _read_json(run / RUN_LEAGUE)
-    files = {_agent_name(Path(f)): run / "agents" / f for f in league.get("agent_files", [])}
+    names = [_agent_name(Path(f)) for f in league.get("agent_files", [])]
     ratings = league.get("elo", {}).get("ratings", {})
-    rated = [n for n in files if n in ratings]
+    rated = [n for n in names if n in ratings]
     if not rated:
-        raise ValueError(f"{run / RUN_LEAGUE} names no rated agent files (agent_files "
-                         f"{sorted(files)}); has the run checkpointed?")
-    best = files[top_k(ratings, rated, 1)[0][0]]
+        raise ValueError(f"{run / RUN_LEAGUE} names no rated agents (agent_files "
+                         f"{sorted(names)}); has the run checkpointed?")
+    best = run / RUN_POLICIES / f"{top_k(ratings, rated, 1)[0][0]}.json"
     if not best.is_file():
-        raise FileNotFoundError(f"{best} (named by {run / RUN_LEAGUE}) not found")
+        raise FileNotFoundError(f"{best} not found: the run exports every agent there at each "
+                                "checkpoint (older runs: analyse RUN/best_agent.json)")
     return best
 
 
@@ -89,16 +91,13 @@ def agent_info(spec: str) -> AgentInfo:
     if spec == "init" or spec.startswith("init:"):
         return AgentInfo("init", label=spec)
     path = Path(spec)
+    label = str(path)
     if _is_run(path):
-        path = top_agent_file(path)
-    if path.suffix == ".pt" and _run_of(path) is not None:
-        run = _run_of(path)
-        config = _read_json(run / RUN_CONFIG)
+        run, path = path, top_agent_file(path)
         rating = _read_json(run / RUN_LEAGUE).get("elo", {}).get("ratings", {}).get(
             _agent_name(path))
         elo = f" (Elo {rating:.0f})" if rating is not None else ""
-        return AgentInfo("stage3", config.get("walker"), config.get("walker_version"),
-                         config.get("team_size"), f"{_agent_name(path)}{elo} of {run}", path)
+        label = f"{_agent_name(path)}{elo} of {run}"
     if path.suffix in (".json", ".safetensors") and path.is_file():
         from baselines.policy import policy_paths
 
@@ -106,7 +105,7 @@ def agent_info(spec: str) -> AgentInfo:
         version = meta.get("walker_version")
         return AgentInfo("policy_file", meta.get("walker"),
                          None if version is None else str(version), meta.get("team_size"),
-                         str(path), path)
+                         label, path)
     if path.is_dir() or path.is_file():
         return AgentInfo("checkpoint", label=str(path),
                          path=path / "checkpoint.pt" if path.is_dir() else path)
@@ -153,29 +152,18 @@ def _with_weights(path: Path, observation_space: Any, action_space: Any, config:
                          f"and actions ({where}): {error}") from error
 
 
-def load_stage3_agent(path: Path, observation_space: Any, action_space: Any) -> MPOPolicy:
-    """A Stage 3 agent file (``LeagueAgent.save``) with its critic; the MPO configuration is
-    the run's (``config.json``) with the agent's ``theta^h`` applied (its channel weights)."""
-    from baselines.league.agent import configure
-    from baselines.stage3.config import Stage3Config
-    from baselines.stage3.train import mpo_config
+def load_policy_file(path: Path) -> Policy:
+    """An agent or policy file through ``baselines.policy.load_policy`` (validated, NumPy); one
+    that carries its critic becomes an ``MPOPolicy`` with per-channel values when torch is
+    installed."""
+    import importlib.util
 
-    run = _run_of(path)
-    if run is None:
-        raise ValueError(f"{path}: a Stage 3 agent file must sit in RUN/agents/ beside the "
-                         f"run's {RUN_CONFIG} and {RUN_LEAGUE}")
-    config = Stage3Config.from_dict(_read_json(run / RUN_CONFIG))
-    if config.decoder:
-        raise ValueError(f"{run} acts in an NPMP latent space (decoder {config.decoder}); the "
-                         "knowledge analyses step the football env's own actions, so they "
-                         "take runs without a decoder (BoxHead)")
-    state = load_checkpoint(path)
-    if "learner" not in state or "theta" not in state:
-        raise ValueError(f"{path}: expected a Stage 3 agent file with 'learner' and 'theta', "
-                         f"got keys {sorted(state)}")
-    mpo = configure(mpo_config(config, observation_space), state["theta"])
-    where = f"trained as {config.walker} {config.team_size}v{config.team_size}"
-    return _with_weights(path, observation_space, action_space, mpo, state["learner"], where)
+    from baselines.policy import load_policy
+
+    policy = load_policy(path)
+    if policy.has_critic and importlib.util.find_spec("torch") is not None:
+        return MPOPolicy.from_policy_file(policy)
+    return policy
 
 
 def load_agent(spec: str, observation_space: Any, action_space: Any) -> Policy:
@@ -192,20 +180,16 @@ def load_agent(spec: str, observation_space: Any, action_space: Any) -> Policy:
         return MPOPolicy.from_config(observation_space, action_space,
                                      fresh_mpo_config(observation_space, seed), seed=seed)
     if info.kind == "policy_file":
-        from baselines.policy import load_policy
-
-        return load_policy(info.path)
-    if info.kind == "stage3":
-        require("torch", "to load a Stage 3 agent")
-        return load_stage3_agent(info.path, observation_space, action_space)
+        return load_policy_file(info.path)
     if info.kind == "checkpoint" and info.path.is_file():
         require("torch", "to load a baselines.mpo checkpoint")
         from baselines.mpo.config import MPOConfig
 
         ckpt = load_checkpoint(info.path)
         if "theta" in ckpt and "learner" in ckpt:
-            raise ValueError(f"{info.path}: a Stage 3 agent file, which must sit in "
-                             f"RUN/agents/ beside the run's {RUN_CONFIG} and {RUN_LEAGUE}")
+            raise ValueError(f"{info.path}: a Stage 3 resume checkpoint (private to its run); "
+                             f"analyse the run's exported agent files instead: the workdir, "
+                             f"or RUN/{RUN_POLICIES}/{_agent_name(info.path)}.json")
         if "config" not in ckpt or "learner" not in ckpt:
             raise ValueError(f"{info.path}: expected a baselines.mpo Trainer checkpoint with "
                              f"'config' and 'learner', got keys {sorted(ckpt)}")
@@ -216,6 +200,6 @@ def load_agent(spec: str, observation_space: Any, action_space: Any) -> Policy:
     if info.kind == "factory" and sep and module and attr:
         factory = getattr(importlib.import_module(module), attr)
         return factory(observation_space, action_space)
-    raise ValueError(f"agent {spec!r}: expected a Stage 3 workdir or RUN/agents/*.pt, an "
-                     "exported policy (.json / .safetensors), a baselines.mpo checkpoint (file "
-                     "or folder), 'init[:SEED]' or 'package.module:factory'")
+    raise ValueError(f"agent {spec!r}: expected a Stage 3 workdir, an agent or policy file "
+                     "(.json / .safetensors), a baselines.mpo checkpoint (file or folder), "
+                     "'init[:SEED]' or 'package.module:factory'")

@@ -25,6 +25,7 @@ import numpy as np
 
 from baselines.analysis.agent import (
     PolicyStep,
+    env_actions,
     flatten_observation,
     initial_state,
     stack_observations,
@@ -103,7 +104,7 @@ def play(env: Any, agent: Policy, games: int = 1, seed: int = 0,
             if not env.agents:
                 break
             noise = 0.0 if deterministic else rng.standard_normal(out.mean.shape)
-            act = np.clip(out.mean + out.std * noise, -1.0, 1.0).astype(np.float32)
+            act = env_actions(agent, out.mean + out.std * noise, batch)
             actions = {a: act[i] for i, a in enumerate(controlled)}
             if opponents is not None:
                 actions.update({a: np.asarray(opponents[a](obs[a]), np.float32) for a in away})
@@ -126,9 +127,9 @@ def play(env: Any, agent: Policy, games: int = 1, seed: int = 0,
 def add_common_arguments(p: argparse.ArgumentParser, time_limit: float | None = 20.0) -> None:
     """``--agent``, ``--out``, env and seed options shared by the knowledge commands."""
     p.add_argument("--agent", required=True,
-                   help="a Stage 3 workdir (its top agent by Elo, with its critic) or "
-                        "RUN/agents/agent_<i>.<n>.pt, an exported policy (.json / "
-                        ".safetensors), a baselines.mpo checkpoint (file or folder), "
+                   help="a Stage 3 workdir (its top agent by Elo, with its critic), an agent "
+                        "or policy file (.json / .safetensors; latent-space agents act "
+                        "through their decoder), a baselines.mpo checkpoint (file or folder), "
                         "'init[:SEED]' for a freshly initialised agent, or "
                         "'package.module:factory'")
     p.add_argument("--out", required=True, help="report folder (match-report layout)")

@@ -126,9 +126,14 @@ class LeagueAgent:
         self.env_steps += int(env_steps)
         self.episodes += int(episodes)
 
-    def policy_spec(self) -> dict[str, Any]:
-        """What a match worker needs to act as this agent: config and policy weights."""
-        return {"config": self.config.to_dict(), "weights": self.learner.policy_state_dict()}
+    def policy_spec(self, with_critic: bool = False) -> dict[str, Any]:
+        """What a match worker needs to act as this agent: config and policy weights (and,
+        ``with_critic``, the critic's for an exported agent file)."""
+        spec = {"config": self.config.to_dict(), "weights": self.learner.policy_state_dict()}
+        if with_critic:
+            spec["critic"] = {k: v.detach().clone() for k, v in
+                              self.learner.critic.state_dict().items()}
+        return spec
 
     def learn(self) -> dict[str, float]:
         """Runs the learner updates owed by the replay ratio; returns ``updates`` (how many
@@ -269,22 +274,22 @@ def save_policy_snapshot(policy: PolicyNetwork, action_space: gym.spaces.Box, pa
 def load_policy_snapshot(path: str | Path, observation_space: gym.Space,
                          action_space: gym.spaces.Box) -> tuple[PolicyNetwork, dict[str, Any]]:
     """An exported MPO policy file back as a torch ``PolicyNetwork`` (for the prior-KL toward
-    an earlier agent): ``(policy, metadata)``. The JSON's ``mpo_config`` rebuilds the net."""
-    from safetensors.torch import load_file
+    an earlier agent): ``(policy, metadata)``. Read by the one loader
+    (``baselines.policy.load_policy``: bounds, tensors, forward pass); the file's own
+    ``mpo_config`` rebuilds the net."""
+    from baselines.policy import load_policy
 
-    from baselines.policy import POLICY_FORMAT, policy_paths
-
-    weights, json_path = policy_paths(path)
-    if not json_path.exists():
-        raise FileNotFoundError(f"policy file {json_path} not found")
-    meta = json.loads(json_path.read_text())
-    if meta.get("format") != POLICY_FORMAT or "mpo_config" not in meta:
-        raise ValueError(f"{json_path} is not an exported MPO policy ({POLICY_FORMAT} with "
-                         f"mpo_config); got format {meta.get('format')!r}")
+    source = load_policy(path)
+    meta = source.metadata
+    if "mpo_config" not in meta:
+        raise ValueError(f"{path}: an exported policy without mpo_config (not an MPO agent)")
+    size = int(np.prod(action_space.shape))
+    if int(meta["action_size"]) != size:
+        raise ValueError(f"{path}: acts with {meta['action_size']} actions, the agents it "
+                         f"regularises with {size}")
     config = MPOConfig.from_dict(meta["mpo_config"])
-    policy = PolicyNetwork(observation_space, int(np.prod(action_space.shape)), config,
-                           bounded=is_bounded(action_space))
-    policy.load_state_dict(load_file(str(weights)))
+    policy = PolicyNetwork(observation_space, size, config, bounded=is_bounded(action_space))
+    policy.load_state_dict({k: torch.from_numpy(np.array(v)) for k, v in source.net.t.items()})
     if "std_scale" in meta.get("architecture", {}):
         policy._std_scale = float(meta["architecture"]["std_scale"])
     policy.eval()

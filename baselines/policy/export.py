@@ -3,15 +3,29 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from collections.abc import Mapping
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from baselines.common.files import atomic_path, jsonable
-from baselines.policy.numpy_policy import POLICY_FORMAT, POLICY_VERSION, policy_paths
+from baselines.policy.numpy_policy import (
+    CRITIC_PREFIX,
+    POLICY_FORMAT,
+    POLICY_VERSION,
+    policy_paths,
+)
+
+
+@functools.cache
+def _code_version() -> str:
+    from baselines.common.provenance import code_version
+
+    return code_version()
 
 
 def _policy_network(agent: Any):
@@ -24,6 +38,17 @@ def _policy_network(agent: Any):
             return net
     raise TypeError(f"cannot find an MPO PolicyNetwork in {type(agent).__name__} (pass a "
                     "Trainer, Learner, Actor or PolicyNetwork)")
+
+
+def _critic_network(agent: Any) -> Any:
+    """The ``CriticNetwork`` of a Trainer / Learner (or the network itself), else None."""
+    from baselines.mpo.networks import CriticNetwork
+
+    for net in (agent, getattr(agent, "critic", None),
+                getattr(getattr(agent, "learner", None), "critic", None)):
+        if isinstance(net, CriticNetwork):
+            return net
+    return None
 
 
 def architecture(net: Any) -> dict[str, Any]:
@@ -66,9 +91,16 @@ def export_policy(
     walker: str = "humanoid",
     walker_version: str = "2019",
     action_space_kind: str | None = None,
+    decoder: str | Path | Mapping[str, Any] | None = None,
+    critic: Any = None,
+    provenance: Mapping[str, Any] | None = None,
     metadata: Mapping[str, Any] | None = None,
 ) -> Path:
     """Writes ``NAME.safetensors`` + ``NAME.json`` for ``agent``'s policy; returns the weights.
+
+    The file describes itself (``docs/policies.md``): weights, architecture, observation keys
+    and layout, action space, recurrent state shape, the decoder a latent policy acts
+    through (name and sha256), the multi-channel critic when one is given, provenance.
 
     Args:
       path: ``NAME``, ``NAME.safetensors`` or ``NAME.json``.
@@ -78,7 +110,14 @@ def export_policy(
         store none. Defaults to ``agent.envs.single_action_space`` for a Trainer.
       walker, walker_version: the body the policy controls (contract 4).
       action_space_kind: ``"joints"`` or ``"npmp_latent"``; default from the bounds.
-      metadata: extra JSON-serialisable keys (e.g. ``drill``, ``decoder_sha256``).
+      decoder: the NPMP decoder file a latent policy acts through (or its
+        ``baselines.policy.decoders.decoder_reference``); without one a latent policy's file
+        names no decoder and acts only on envs that take latents.
+      critic: a ``CriticNetwork`` to store with the policy (per-channel values for the
+        analyses), or ``True`` for ``agent``'s own (a Trainer's / Learner's); default none.
+      provenance: what made the file (run, agent, env steps...); the code version and the
+        UTC time are added.
+      metadata: extra JSON-serialisable keys (e.g. ``drill``, ``role``).
     """
     import torch
     from safetensors.numpy import save_file
@@ -95,10 +134,23 @@ def export_policy(
     kind = action_space_kind or ("joints" if bounded else "npmp_latent")
     if kind not in ("joints", "npmp_latent"):
         raise ValueError(f"action_space_kind must be 'joints' or 'npmp_latent', got {kind!r}")
+    reference = None
+    if decoder is not None:
+        from baselines.policy.decoders import decoder_reference
+
+        reference = dict(decoder) if isinstance(decoder, Mapping) else decoder_reference(decoder)
+        if int(reference["latent_size"]) != int(np.prod(action_space.shape)):
+            raise ValueError(f"decoder latent size {reference['latent_size']} is not the "
+                             f"action size {int(np.prod(action_space.shape))}")
+    critic_net = _critic_network(agent) if critic is True else critic
     with torch.no_grad():
         tensors = {k: v.detach().cpu().float().contiguous().numpy()
                    for k, v in net.state_dict().items()}
+        critic_tensors = {} if critic_net is None else {
+            k: v.detach().cpu().float().contiguous().numpy()
+            for k, v in critic_net.state_dict().items()}
     arch = architecture(net)
+    channels = net.config.channels
     meta: dict[str, Any] = {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
@@ -111,8 +163,18 @@ def export_policy(
         "action_space": kind,
         "action_low": action_space.low.astype(float).tolist() if bounded else None,
         "action_high": action_space.high.astype(float).tolist() if bounded else None,
+        # Per-player state arrays (h, c) of an LSTM policy; [] for a feed-forward one.
+        "recurrent_state": [[int(net.config.lstm_size)]] * 2 if net.config.use_lstm else [],
+        "decoder": reference,
+        "critic": None if critic_net is None else {
+            "type": "mpo_multichannel_q", "channels": [c.name for c in channels],
+            "channel_weights": [float(c.alpha) for c in channels],
+            "discounts": [float(c.gamma) for c in channels]},
+        "provenance": {**jsonable(dict(provenance or {})), "code_version": _code_version(),
+                       "created": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")},
         "mpo_config": jsonable(dataclasses.asdict(net.config)),
         "tensors": {k: list(v.shape) for k, v in tensors.items()},
+        "critic_tensors": {k: list(v.shape) for k, v in critic_tensors.items()},
     }
     for key, value in (metadata or {}).items():
         if key in meta:
@@ -120,6 +182,7 @@ def export_policy(
         meta[key] = value
     text = json.dumps(meta, indent=1)
     weights, json_path = policy_paths(path)
+    tensors.update({CRITIC_PREFIX + k: v for k, v in critic_tensors.items()})
     with atomic_path(weights) as tmp:
         save_file(tensors, str(tmp), metadata={POLICY_FORMAT: text})
     with atomic_path(json_path) as tmp:

@@ -17,7 +17,11 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 POLICY_FORMAT = "humanoid-football-policy"
-POLICY_VERSION = 1
+#: Written version; version 1 files (no decoder, state or critic fields) are read too.
+POLICY_VERSION = 2
+READ_VERSIONS = (1, 2)
+#: Prefix of the critic's tensors in a policy file that carries one (``critic_tensors``).
+CRITIC_PREFIX = "critic."
 _LOG_2PI = float(np.log(2.0 * np.pi))
 _LN_EPS = 1e-5  # torch.nn.LayerNorm's default.
 
@@ -126,9 +130,15 @@ class NumpyPolicy:
     """
 
     def __init__(self, tensors: Mapping[str, np.ndarray], metadata: Mapping[str, Any],
-                 seed: int | None = 0, name: str = "policy") -> None:
+                 seed: int | None = 0, name: str = "policy", path: str | Path | None = None,
+                 decoder: str | Path | None = None) -> None:
         self.metadata = dict(metadata)
         self.name = name
+        self.path = None if path is None else Path(path)
+        self._decoder_arg = decoder
+        self._decoder: Any = None
+        #: The critic's tensors (names without ``critic.``) when the file carries one.
+        self.critic_tensors: dict[str, np.ndarray] = {}
         arch = self.metadata["architecture"]
         self.arch = arch
         self.net = _Net({k: np.asarray(v, np.float32) for k, v in tensors.items()})
@@ -176,6 +186,42 @@ class NumpyPolicy:
             return action
         a = np.clip(action, -1.0, 1.0)
         return self.action_low + 0.5 * (a + 1.0) * (self.action_high - self.action_low)
+
+    # ------------------------------------------------------------------ the decoder
+    @property
+    def decoder_reference(self) -> dict[str, Any] | None:
+        """The NPMP decoder this latent-space policy acts through (``baselines.policy.decoders``),
+        None for a policy acting on the env's own actions."""
+        return self.metadata.get("decoder")
+
+    @property
+    def decoder(self) -> Any:
+        """The ``wrappers.NPMPDecoder`` of :attr:`decoder_reference` (loaded and hash-checked on
+        first use); None without one."""
+        if self._decoder is None and self.decoder_reference is not None:
+            from baselines.policy.decoders import find_decoder
+
+            self._decoder = find_decoder(self.decoder_reference, self.path or self.name,
+                                         self._decoder_arg)
+        return self._decoder
+
+    def decode(self, action: np.ndarray, observation: Observation) -> np.ndarray:
+        """Latent ``action`` (``[A]`` or ``[B, A]``) -> joint controls through :attr:`decoder`,
+        from ``observation``'s proprioception (one dict, or batched ``[B, ...]``)."""
+        decoder = self.decoder
+        if decoder is None:
+            raise ValueError(f"{self.name}: its file names no NPMP decoder to decode its "
+                             f"{self.action_space_kind!r} actions through")
+        z = np.asarray(action, np.float32)
+        if z.ndim == 1:
+            return decoder(decoder.flatten(observation)[None], z[None])[0]
+        proprio = np.concatenate([np.asarray(observation[k], np.float32).reshape(len(z), -1)
+                                  for k in decoder.proprio_keys], axis=-1)
+        return decoder(proprio, z)
+
+    @property
+    def has_critic(self) -> bool:
+        return bool(self.critic_tensors)
 
     # ------------------------------------------------------------------ convenience
     def reset(self) -> None:
@@ -287,7 +333,12 @@ class NumpyPolicy:
 
 # ----------------------------------------------------------------------------- loading
 def _read_metadata(json_path: Path, header: Mapping[str, str] | None, where: str) -> dict:
+    from baselines.policy.validation import MAX_METADATA_BYTES
+
     if json_path.exists():
+        if json_path.stat().st_size > MAX_METADATA_BYTES:
+            raise ValueError(f"{json_path}: {json_path.stat().st_size} bytes of metadata, more "
+                             f"than the {MAX_METADATA_BYTES} a policy file may have")
         text = json_path.read_text()
     elif header and POLICY_FORMAT in header:
         text = header[POLICY_FORMAT]
@@ -296,28 +347,45 @@ def _read_metadata(json_path: Path, header: Mapping[str, str] | None, where: str
                                 "the safetensors header)")
     try:
         meta = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ValueError(f"{where}: metadata is not valid JSON ({error})") from error
+    except (json.JSONDecodeError, RecursionError) as error:
+        raise ValueError(f"{where}: metadata is not valid JSON ({type(error).__name__})"
+                         ) from error
     found = meta.get("format") if isinstance(meta, dict) else None
     if found != POLICY_FORMAT:
         raise ValueError(f"{where}: format {found!r}, expected {POLICY_FORMAT!r}")
-    if meta.get("version") != POLICY_VERSION:
+    if meta.get("version") not in READ_VERSIONS:
         raise ValueError(f"{where}: policy format version {meta.get('version')!r}, this code "
-                         f"reads version {POLICY_VERSION}")
+                         f"reads versions {list(READ_VERSIONS)}")
     for key in ("architecture", "observation_keys", "action_size", "action_space", "tensors"):
         if key not in meta:
             raise ValueError(f"{where}: metadata lacks {key!r}")
+    from baselines.policy.validation import check_sizes
+
+    check_sizes(meta, where)  # before anything is allocated from these sizes
     if meta["architecture"].get("type") != "mpo_gaussian":
         raise ValueError(f"{where}: unknown architecture {meta['architecture'].get('type')!r}")
+    if meta["action_space"] not in ("joints", "npmp_latent"):
+        raise ValueError(f"{where}: action_space {meta['action_space']!r}, expected 'joints' "
+                         "or 'npmp_latent'")
+    if meta.get("decoder") is not None:
+        from baselines.policy.decoders import check_reference
+
+        check_reference(meta["decoder"], where, int(meta["action_size"]))
     return meta
 
 
-def load_policy(path: str | Path, seed: int | None = 0) -> NumpyPolicy:
-    """Loads ``NAME.safetensors`` + ``NAME.json`` (``path`` is either file or the stem).
+def load_policy(path: str | Path, seed: int | None = 0,
+                decoder: str | Path | None = None) -> NumpyPolicy:
+    """Loads ``NAME.safetensors`` + ``NAME.json`` (``path`` is either file or the stem): the one
+    loader of every agent file (Stage 2 experts and priors, Stage 3 agents and snapshots).
 
-    Raises ``FileNotFoundError`` for missing files and ``ValueError`` naming the file and the
-    tensor for anything that does not match the metadata (missing / unexpected tensors, wrong
-    shapes or dtypes, non-finite values, a forward pass that fails).
+    Every size the JSON declares is checked against ``baselines.policy.validation`` bounds
+    before anything is allocated. Raises ``FileNotFoundError`` for missing files and
+    ``ValueError`` naming the file and the field or tensor for anything out of bounds or not
+    matching the metadata (missing / unexpected tensors, wrong shapes or dtypes, non-finite
+    values, a forward pass that fails). ``decoder``: the NPMP decoder file of a latent-space
+    policy, when it is neither shipped nor where the policy file says (``policy.decoder``
+    finds and hash-checks it on first use).
     """
     from safetensors import SafetensorError, safe_open
 
@@ -332,6 +400,8 @@ def load_policy(path: str | Path, seed: int | None = 0) -> NumpyPolicy:
             names = list(f.keys())
             meta = _read_metadata(json_path, header, where)
             expected = {k: tuple(v) for k, v in meta["tensors"].items()}
+            expected.update({CRITIC_PREFIX + k: tuple(v)
+                             for k, v in (meta.get("critic_tensors") or {}).items()})
             missing = sorted(set(expected) - set(names))
             extra = sorted(set(names) - set(expected))
             if missing or extra:
@@ -350,7 +420,12 @@ def load_policy(path: str | Path, seed: int | None = 0) -> NumpyPolicy:
                 tensors[name] = value
     except SafetensorError as error:
         raise ValueError(f"{where}: not a safetensors file ({error})") from error
-    policy = NumpyPolicy(tensors, meta, seed=seed, name=weights.stem)
+    critic = {k[len(CRITIC_PREFIX):]: tensors.pop(k) for k in list(tensors)
+              if k.startswith(CRITIC_PREFIX) and k[len(CRITIC_PREFIX):] in
+              (meta.get("critic_tensors") or {})}
+    policy = NumpyPolicy(tensors, meta, seed=seed, name=weights.stem, path=weights,
+                         decoder=decoder)
+    policy.critic_tensors = critic
     _dry_run(policy, where)
     return policy
 

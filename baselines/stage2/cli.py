@@ -29,8 +29,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "shipped with the package)")
     p.add_argument("--walker", choices=("humanoid", "boxhead"), default="humanoid",
                    help="boxhead: raw actions, no decoder")
+    p.add_argument("--preset", choices=("default", "paper"), default="default",
+                   help="default: 4 feed-forward experts per drill, scaled for one machine; "
+                        "paper: the paper's budgets (5e9 env steps per drill, follow 2.5e9), "
+                        "16 LSTM experts, 4 distillation seeds of 1e6 steps")
     p.add_argument("--tiny", action="store_true",
-                   help="smoke configuration: 2 members, 2 short rounds, tiny networks")
+                   help="shrink the preset to a smoke run: 2 members, 2 short rounds, tiny "
+                        "networks (keeping recurrent experts recurrent)")
     p.add_argument("--drills", nargs="+", choices=sorted(DRILL_IDS), default=None,
                    help="drills to run (default: all four)")
     p.add_argument("--population", type=int, default=None, help="members per drill")
@@ -52,7 +57,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> dict:
     args = build_parser().parse_args(argv)
-    cfg = PRESETS["tiny" if args.tiny else "default"](walker=args.walker, seed=args.seed)
+    if args.tiny:
+        cfg = PRESETS["tiny"](args.preset, walker=args.walker, seed=args.seed)
+    else:
+        cfg = PRESETS[args.preset](walker=args.walker, seed=args.seed)
     if args.drills:
         cfg.drills = tuple(args.drills)
     pop = cfg.population

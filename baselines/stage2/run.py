@@ -12,6 +12,7 @@ Workdir layout (every file written atomically; rerunning the same command resume
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +47,8 @@ def run_drill(drill: str, config: Stage2Config, workdir: Path, decoder: str | Pa
 
     folder = workdir / drill
     env = make_drill_env(drill, config, decoder)
-    population = Population(env, config.mpo, config.population, folder, seed=config.seed,
+    pop_config = replace(config.population, rounds=config.population.rounds_for(drill))
+    population = Population(env, config.mpo, pop_config, folder, seed=config.seed,
                             log=lambda m: log(f"{drill}: {m}"))
     while not population.done:
         population.run_round()
@@ -54,6 +56,9 @@ def run_drill(drill: str, config: Stage2Config, workdir: Path, decoder: str | Pa
     expert = population.members[best]
     walker = dict(walker=config.walker, walker_version=env.unwrapped.walker_version)
     expert_path = export_policy(folder / "expert", expert, env.action_space, **walker,
+                                decoder=decoder, critic=True,
+                                provenance={"stage": 2, "drill": drill, "member": best,
+                                            "run": str(workdir.resolve())},
                                 metadata={"role": "drill_expert", "drill": drill,
                                           "fitness": fitness, "decoder_sha256": decoder_sha})
     out = prior_path(workdir, drill)
@@ -67,10 +72,11 @@ def run_drill(drill: str, config: Stage2Config, workdir: Path, decoder: str | Pa
     data = collect(expert, env, keys, config.distill.episodes, seed=2_000_000 + config.seed)
     prior_space = spaces.Dict({k: env.observation_space[k] for k in keys})
     prior, loss, losses = distill(data, prior_space, expert.learner.bounded, config.distill)
-    export_policy(out, prior, env.action_space, **walker, metadata={
-        "role": ROLE, "drill": drill, "decoder_sha256": decoder_sha,
-        "distillation_loss": loss, "distillation_losses": losses, "expert_fitness": fitness,
-        "distillation_states": len(data)})
+    export_policy(out, prior, env.action_space, **walker, decoder=decoder,
+                  provenance={"stage": 2, "drill": drill, "distilled_from": str(expert_path)},
+                  metadata={"role": ROLE, "drill": drill, "decoder_sha256": decoder_sha,
+                            "distillation_loss": loss, "distillation_losses": losses,
+                            "expert_fitness": fitness, "distillation_states": len(data)})
     log(f"{drill}: best expert {best} fitness {fitness:.3f}; prior KL {loss:.4f} "
         f"(seeds {', '.join(f'{x:.4f}' for x in losses)}) -> {out}")
     return {"drill": drill, "expert_fitness": fitness, "prior": str(out),

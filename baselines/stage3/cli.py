@@ -5,6 +5,8 @@ Examples::
     python -m baselines.stage3 --walker boxhead --population 4 --minutes 90 --workdir runs/s3
     python -m baselines.stage3 --workdir runs/s3 --resume --minutes 120   # extend a run
     python -m baselines.stage3 --tiny --workdir /tmp/s3                   # CI smoke run
+    python -m baselines.stage3 --preset paper --tiny --priors D/priors/*.safetensors \
+        --workdir /tmp/p3                    # the paper's setup at CI scale (humanoid, NPMP)
     python -m baselines.stage3 --backend ray --workers 2 --workdir runs/s3r
     python -m baselines.stage3 --workdir runs/gen2 --regularise-to \\
         runs/s3/evaluators/snapshot_3.safetensors --generation 2        # 2nd generation
@@ -20,7 +22,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from baselines.stage3.config import ABLATIONS, PRESETS
+from baselines.stage3.config import ABLATIONS, PRESET_NOTES, PRESETS
 
 #: The file in a run's workdir listing the commands that trained it.
 COMMANDS_FILE = "commands.txt"
@@ -32,9 +34,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workdir", required=True, help="folder of the run (created)")
     p.add_argument("--resume", action="store_true",
                    help="continue the run in --workdir (its saved config wins, budgets may grow)")
-    p.add_argument("--tiny", action="store_true", help="CI scale: seconds-long matches")
+    p.add_argument("--tiny", action="store_true",
+                   help="shrink the chosen preset to CI scale (seconds-long matches, tiny "
+                        "networks), keeping its body, action space, priors and evaluators")
     p.add_argument("--preset", choices=sorted(PRESETS), default="boxhead",
-                   help="configuration preset (default boxhead; paper = the paper's scale)")
+                   help="configuration preset (default boxhead): "
+                        + "; ".join(f"{k}: {v}" for k, v in PRESET_NOTES.items()))
     p.add_argument("--walker", choices=("boxhead", "humanoid"), default=None,
                    help="player body (default: the preset's, boxhead)")
     p.add_argument("--team-size", type=int, default=None, help="players per team (1 or 2)")
@@ -43,7 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-env-steps", type=int, default=None,
                    help="stop after this many env steps (players x control steps); 0 = no limit")
     p.add_argument("--ablation", choices=sorted(ABLATIONS), default=None,
-                   help="Sec. 7 ablation: full (default), sparse, no_priors, coordination")
+                   help="Sec. 7 ablation: full (default), sparse, no_priors (lambda 0: no "
+                        "prior-KL at all), coordination")
     p.add_argument("--eval-matches", type=int, default=None,
                    help="evaluation matches per agent per round (paper: 64)")
     p.add_argument("--eval-every", type=int, default=None, help="env steps between Elo rounds")
@@ -65,8 +71,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--evaluators", nargs="*", default=None,
                    help="evaluator names or snapshot files (default: random + scripted bots)")
     p.add_argument("--decoder", default=None,
-                   help="NPMP decoder (Stage 1) to act in its latent space (humanoid)")
-    p.add_argument("--priors", nargs="*", default=None, help="drill prior files from Stage 2")
+                   help="NPMP decoder (Stage 1 file, or a shipped decoder's name) to act in "
+                        "its latent space (humanoid; --preset paper: npmp_decoder_2019)")
+    p.add_argument("--priors", nargs="*", default=None,
+                   help="drill prior files from Stage 2 (--preset paper: the shipped humanoid "
+                        "priors when the package has them)")
     p.add_argument("--regularise-to", default=None,
                    help="policy file to regularise toward: the best 1st-generation agent, "
                         "or a teacher prior (python -m baselines.stage3.teacher)")
@@ -102,7 +111,23 @@ def config_from_args(args: argparse.Namespace) -> Any:
         "regularise_to": args.regularise_to, "generation": args.generation, "seed": args.seed,
         "prior_lambda_range": tuple(args.prior_lambda) if args.prior_lambda else None,
     }.items() if v is not None}
-    return PRESETS["tiny" if args.tiny else args.preset](**overrides)
+    if args.tiny:
+        from baselines.stage3.config import tiny
+
+        return tiny("boxhead" if args.preset == "tiny" else args.preset, **overrides)
+    return PRESETS[args.preset](**overrides)
+
+
+def missing_priors(config: Any) -> str | None:
+    """The one-line reason a config that should regularise to drill priors cannot, or None:
+    the paper preset with the prior-KL on, no priors given and none shipped."""
+    if (config.preset.startswith("paper") and config.use_prior_kl and not config.priors
+            and not config.regularise_to):
+        return ("stage3 --preset paper: no humanoid drill priors ship with this package "
+                "(baselines/stage2/data) and none were given; pass --priors "
+                "DIR/priors/*.safetensors from `python -m baselines.stage2 [--tiny] --workdir "
+                "DIR`, or --ablation no_priors to train without them")
+    return None
 
 
 def record_command(workdir: str | Path, argv: list[str]) -> None:
@@ -131,6 +156,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     config = config_from_args(args)
+    reason = None if args.resume else missing_priors(config)
+    if reason:
+        raise SystemExit(reason)
     run = Stage3Run(config, args.workdir, resume=args.resume, backend=args.backend,
                     num_workers=args.workers, ray_address=args.ray_address,
                     show_progress=not args.no_progress)

@@ -1,10 +1,21 @@
 """Stage 3 configuration: the football population (paper Sec. 3.4, 4.1, 4.2, 7).
 
-One dataclass with every knob of the league loop; presets ``tiny`` (CI: seconds-long
-matches, tiny networks), ``boxhead`` (the default: a 90-minute BoxHead run on 2 CPUs) and
-``paper`` (the paper's scale: population 16, 45 s training matches, 64 evaluation matches of
-90 s, LSTM agents). Ablations of Sec. 7 ("Ablation Study") are named channel / prior
-settings applied on top of any preset (:data:`ABLATIONS`).
+One dataclass with every knob of the league loop, and presets (:data:`PRESET_NOTES` says
+which paper setting or ablation each is):
+
+* ``paper``: the paper's system (Sec. 3.4, 4.1-4.2): 2v2 humanoids acting in the latent space
+  of the shipped NPMP decoder, regularised to the humanoid drill priors (the shipped ones
+  when the package has them, else those given with ``priors``), population 16, 45 s training
+  and 90 s evaluation matches, LSTM agents, a held-out humanoid evaluator pool;
+* ``boxhead`` (the default): a 90-minute BoxHead 1v1 run on 2 CPUs: raw actions, no priors,
+  feed-forward agents, retuned channels: the paper's "no NPMP" and "no priors" ablations on
+  another body;
+* ``tiny``: ``boxhead`` shrunk to CI scale (``shrink``). ``--tiny`` shrinks whichever preset
+  is chosen, keeping its body, action space, priors and evaluators (``tiny(preset="paper")``
+  is a CI-sized paper setup).
+
+Ablations of Sec. 7 ("Ablation Study") are named channel / prior settings applied on top of
+any preset (:data:`ABLATIONS`).
 """
 
 from __future__ import annotations
@@ -20,7 +31,9 @@ from football_env.constants import EVALUATION_TIME_LIMIT, TRAINING_TIME_LIMIT
 
 #: Sec. 7 ablations: which reward channels the agents optimise and whether priors are used.
 #: ``full``: sparse game rewards + the two dense shaping channels, drill priors when given.
-#: ``sparse``: scoring / conceding only. ``no_priors``: shaping but lambda = 0.
+#: ``sparse``: scoring / conceding only. ``no_priors``: shaping but lambda = 0, i.e. no
+#: prior-KL term at all (neither drill priors nor ``regularise_to``; giving either is an
+#: error).
 #: ``coordination``: full + the extra coordination shaping (territory, passing velocity).
 ABLATIONS: dict[str, dict[str, Any]] = {
     "full": {"channels": FOOTBALL_CHANNELS, "use_priors": True},
@@ -49,6 +62,7 @@ class Stage3Config:
     max_env_steps: int = 0  # 0: no limit (all players of all agents counted)
     ablation: str = "full"
     seed: int = 0
+    preset: str = "custom"  # the preset that made this config (PRESET_NOTES), recorded
 
     # --- Matches (Sec. 2: training matches last 45 s; evaluation 90 s).
     train_time_limit: float = TRAINING_TIME_LIMIT
@@ -94,7 +108,9 @@ class Stage3Config:
     mpo: dict[str, Any] = field(default_factory=dict)
 
     # --- Priors and generations (Sec. 3.4, 4.1).
-    decoder: str | None = None  # NPMP decoder file: act in its latent space (humanoid)
+    # NPMP decoder: act in its latent space (humanoid). A file, or the name of a decoder
+    # shipped in wrappers/data (e.g. "npmp_decoder_2019"), so config.json stays portable.
+    decoder: str | None = None
     priors: tuple[str, ...] = ()  # drill prior files from Stage 2
     regularise_to: str | None = None  # snapshot of the best 1st-generation agent, or a teacher
     prior_lambda_range: tuple[float, float] = (1e-3, 1e-1)  # initial prior-KL weight lambda
@@ -134,6 +150,12 @@ class Stage3Config:
             raise ValueError(f"walker must be 'boxhead' or 'humanoid', got {self.walker!r}")
         self.evaluators = tuple(self.evaluators)
         self.priors = tuple(self.priors)
+        if not self.use_prior_kl and (self.priors or self.regularise_to):
+            raise ValueError(f"ablation {self.ablation!r} sets lambda = 0 (no prior-KL term), "
+                             "so priors / regularise_to contradict it; drop them or choose "
+                             "another ablation")
+        if self.decoder and self.walker != "humanoid":
+            raise ValueError(f"an NPMP decoder drives the humanoid; walker is {self.walker!r}")
         self.lr_range = (float(self.lr_range[0]), float(self.lr_range[1]))
         low, high = (float(x) for x in self.prior_lambda_range)
         if not 1e-5 <= low <= high <= 10.0:
@@ -167,11 +189,35 @@ class Stage3Config:
         return {*self.training_bots, *filter(None, [teacher_of(self.regularise_to)])}
 
     @property
+    def use_prior_kl(self) -> bool:
+        """Whether the ablation has a prior-KL term (lambda > 0) at all."""
+        return bool(ABLATIONS[self.ablation]["use_priors"])
+
+    @property
     def use_priors(self) -> bool:
-        return bool(ABLATIONS[self.ablation]["use_priors"]) and bool(self.priors)
+        """Whether drill priors regularise the agents (the ablation allows it, some given)."""
+        return self.use_prior_kl and bool(self.priors)
 
     def num_priors(self) -> int:
-        return (len(self.priors) if self.use_priors else 0) + int(self.regularise_to is not None)
+        return (len(self.priors) if self.use_priors else 0) + int(
+            self.use_prior_kl and self.regularise_to is not None)
+
+    def decoder_file(self) -> str | None:
+        """The NPMP decoder's file: ``decoder`` itself, or the shipped decoder of that name."""
+        from pathlib import Path
+
+        if not self.decoder:
+            return None
+        from wrappers.npmp import SHIPPED_DECODERS, shipped_decoder_path
+
+        for version, file in SHIPPED_DECODERS.items():
+            if self.decoder == Path(file).stem:
+                return str(shipped_decoder_path(version))
+        if not Path(self.decoder).is_file():
+            shipped = [Path(f).stem for f in SHIPPED_DECODERS.values()]
+            raise FileNotFoundError(f"decoder {self.decoder!r} is neither a file nor a shipped "
+                                    f"decoder ({shipped})")
+        return self.decoder
 
     def pbt(self) -> PBTConfig:
         return PBTConfig(specs=football_hyper_specs(self.channels, self.num_priors(),
@@ -216,17 +262,6 @@ TINY_MPO: dict[str, Any] = dict(
 )
 
 
-def tiny(**overrides: Any) -> Stage3Config:
-    """CI scale: 2-3 agents, 1 s matches, a few evaluation matches; a run takes seconds."""
-    kw: dict[str, Any] = dict(
-        population=3, minutes=2.0, max_env_steps=1_200, train_time_limit=1.0,
-        eval_time_limit=1.0, eval_matches=2, eval_every_steps=400, eligible_steps=300,
-        snapshot_every_evals=1, max_snapshots=2, payoff_decay=0.95, mpo=dict(TINY_MPO),
-    )
-    kw.update(overrides)
-    return Stage3Config(**kw)
-
-
 def boxhead(**overrides: Any) -> Stage3Config:
     """Default: a BoxHead 1v1 population of 4 on 2 CPUs (short matches, small networks).
 
@@ -251,29 +286,86 @@ def boxhead(**overrides: Any) -> Stage3Config:
       the state, with 0.02 the ninth population's top agent is outside on 40 / 23 / 19 %
       with spread 0.5-0.6 and beat random over 64 matches (+0.094, [+0.020, +0.167]).
     """
-    kw: dict[str, Any] = dict(
-        train_time_limit=15.0, eval_time_limit=30.0, eval_matches=8, eval_every_steps=60_000,
-        eligible_steps=40_000, lr_range=(5e-4, 2e-3), matches_per_worker=4,
+    return Stage3Config(**{**_boxhead_settings(), **overrides})
+
+
+def _boxhead_settings() -> dict[str, Any]:
+    return dict(
+        preset="boxhead", train_time_limit=15.0, eval_time_limit=30.0, eval_matches=8,
+        eval_every_steps=60_000, eligible_steps=40_000, lr_range=(5e-4, 2e-3),
+        matches_per_worker=4,
         channel_settings={"scoring": {"alpha": 3.0},
                           "closest_velocity_to_ball": {"alpha": 0.3, "gamma": 0.9},
                           "velocity_ball_to_goal": {"alpha": 1.0, "gamma": 0.99}},
         mpo=dict(BOXHEAD_MPO),
     )
-    kw.update(overrides)
-    return Stage3Config(**kw)
+
+
+#: The decoder the paper preset acts through: shipped with the package (``wrappers/data``).
+PAPER_DECODER = "npmp_decoder_2019"
+
+
+def _paper_settings() -> dict[str, Any]:
+    from baselines.stage2.shipped import shipped_drill_priors
+
+    return dict(
+        preset="paper", walker="humanoid", team_size=2, population=16,
+        minutes=6 * 7 * 24 * 60.0, train_time_limit=TRAINING_TIME_LIMIT,
+        eval_time_limit=EVALUATION_TIME_LIMIT, eval_matches=64, eval_every_steps=50_000_000,
+        eligible_steps=100_000_000, mpo={}, decoder=PAPER_DECODER,
+        priors=tuple(str(p) for p in shipped_drill_priors(PAPER_DECODER)),
+        # The held-out humanoid pool (baselines.league.humanoid_pool), not rolling snapshots
+        # of the population's own top agent (which would make Elo self-referential).
+        snapshot_every_evals=0,
+    )
 
 
 def paper(**overrides: Any) -> Stage3Config:
-    """The paper's scale (Sec. 4.1-4.2): 2v2 humanoids, 16 agents, 45 s training matches,
-    64 evaluation matches of 90 s, LSTM agents with the MPOConfig defaults."""
-    kw: dict[str, Any] = dict(
-        walker="humanoid", team_size=2, population=16, minutes=6 * 7 * 24 * 60.0,
-        train_time_limit=TRAINING_TIME_LIMIT, eval_time_limit=EVALUATION_TIME_LIMIT,
-        eval_matches=64,
-        eval_every_steps=50_000_000, eligible_steps=100_000_000, mpo={},
-    )
-    kw.update(overrides)
-    return Stage3Config(**kw)
+    """The paper's system (Sec. 3.4, 4.1-4.2): 2v2 humanoids acting through the shipped NPMP
+    decoder (``PAPER_DECODER``), regularised to the humanoid drill priors (shipped ones when
+    the package has them, else ``priors=``; ``python -m baselines.stage3`` says in one line
+    when there are none), 16 agents, 45 s training matches, 64 evaluation matches of 90 s
+    against the held-out humanoid pool, LSTM agents with the MPOConfig defaults."""
+    return Stage3Config(**{**_paper_settings(), **overrides})
 
 
+#: What ``shrink`` sets: CI scale (seconds-long matches, a few evaluation matches).
+TINY_SETTINGS: dict[str, Any] = dict(
+    population=3, minutes=2.0, max_env_steps=1_200, train_time_limit=1.0, eval_time_limit=1.0,
+    eval_matches=2, eval_every_steps=400, eligible_steps=300, snapshot_every_evals=1,
+    max_snapshots=2, payoff_decay=0.95, matches_per_worker=1,
+)
+
+
+def shrink(settings: dict[str, Any]) -> dict[str, Any]:
+    """A preset's settings at CI scale: :data:`TINY_SETTINGS` budgets and :data:`TINY_MPO`
+    networks, keeping the preset's body, team size, action space (decoder), priors,
+    channels, evaluators and whether the agents are recurrent (then with a 16-unit LSTM);
+    a preset without rolling snapshots keeps none."""
+    mpo = dict(settings.get("mpo", {}))
+    use_lstm = bool(mpo.get("use_lstm", True))
+    out = {**settings, **TINY_SETTINGS,
+           "mpo": {**TINY_MPO, "use_lstm": use_lstm, **({"lstm_size": 16} if use_lstm else {})}}
+    if settings.get("snapshot_every_evals") == 0:
+        out["snapshot_every_evals"] = 0
+    return out
+
+
+def tiny(preset: str = "boxhead", **overrides: Any) -> Stage3Config:
+    """``preset`` at CI scale (``shrink``): 3 agents, 1 s matches, a few evaluation matches; a
+    BoxHead run takes seconds, a paper one (humanoids, decoder, LSTM) about a minute."""
+    settings = shrink(PRESET_SETTINGS[preset]())
+    settings["preset"] = f"{preset}+tiny"
+    return Stage3Config(**{**settings, **overrides})
+
+
+PRESET_SETTINGS = {"boxhead": _boxhead_settings, "paper": _paper_settings}
 PRESETS = {"tiny": tiny, "boxhead": boxhead, "paper": paper}
+#: Which paper setting each preset is (``--help``, docs/fidelity.md).
+PRESET_NOTES = {
+    "paper": "the paper's system: 2v2 humanoids in the shipped NPMP decoder's latent space, "
+             "drill-prior KL, population 16, LSTM agents, held-out humanoid evaluators",
+    "boxhead": "quick default: BoxHead 1v1, population 4, feed-forward, no priors, retuned "
+               "channels = the paper's 'no NPMP' + 'no priors' ablations on another body",
+    "tiny": "boxhead at CI scale (same as --preset boxhead --tiny)",
+}

@@ -21,8 +21,11 @@ Files in the workdir (all written atomically; resumable with ``resume=True``):
 states, logs), ``agents/agent_<i>.<n>.pt`` (networks, optimisers, replay: weights-only torch
 files), ``evaluators/snapshot_<k>.safetensors|json``, and the reports ``elo.csv``,
 ``fitness.csv``, ``payoff.csv``, ``evolution.csv``, ``metrics.csv``, ``summary.json``,
-``elo.png``, ``payoff.png``, ``best_agent.safetensors|json`` (the top agent by Elo as an
-exported policy file) (and TensorBoard events under ``tb/`` if tensorboard is installed).
+``elo.png``, ``payoff.png``, ``policies/agent_<i>.safetensors|json`` (every agent at the last
+checkpoint as one self-describing agent file with its critic, ``baselines.policy``: what the
+analyses, the evaluators and the main command load), ``best_agent.safetensors|json`` (the top
+agent by Elo, the same format) (and TensorBoard events under ``tb/`` if tensorboard is
+installed).
 
 What a kill loses: the round in flight (its matches and updates) and everything since the last
 checkpoint (``checkpoint_every_matches``, default every round). Ray actors' own torch RNG
@@ -52,6 +55,7 @@ from baselines.common.progress import progress
 from baselines.league.agent import LeagueAgent, PolicyPrior, load_policy_snapshot
 from baselines.league.elo import EloTable, top_k
 from baselines.league.evaluators import available_evaluators, is_snapshot
+from baselines.league.humanoid_pool import humanoid_evaluators, snapshots_join_pool
 from baselines.league.match import sample_pair
 from baselines.league.payoff import PayoffTable
 from baselines.league.pbt import eligible, evolve, sample_hyperparameters
@@ -76,7 +80,7 @@ def make_env(config: dict[str, Any], evaluation: bool = False) -> Any:
         return football_env.parallel_env(**kwargs)
     from wrappers import NPMPDecoder, NPMPLatentActionParallel
 
-    decoder = NPMPDecoder.load(cfg.decoder)
+    decoder = NPMPDecoder.load(cfg.decoder_file())
     # The body the decoder was trained on, unless the config names one (then it must match).
     kwargs.setdefault("walker_version", str(decoder.metadata["walker_version"]))
     return NPMPLatentActionParallel(football_env.parallel_env(**kwargs), decoder)
@@ -95,7 +99,7 @@ def make_training_envs(config: dict[str, Any], num_matches: int) -> tuple[Any, A
     if cfg.decoder:
         from wrappers import NPMPDecoder
 
-        decoder = NPMPDecoder.load(cfg.decoder)
+        decoder = NPMPDecoder.load(cfg.decoder_file())
         kwargs.setdefault("walker_version", str(decoder.metadata["walker_version"]))
     envs = FootballSelfPlayVectorEnv(num_matches, autoreset_mode=AutoresetMode.DISABLED,
                                      **kwargs)
@@ -180,8 +184,9 @@ class Stage3Run:
         self.payoff = PayoffTable(config.population, config.payoff_decay)
         self.elo = EloTable(config.elo_k, anchors=["random"])
         shaping = config.shaping_policies()  # held out of the default pool
-        pool = config.evaluators or [e for e in available_evaluators(
-            config.walker, config.team_size) if e not in shaping]
+        builtin = (humanoid_evaluators(config.team_size) if config.walker == "humanoid"
+                   else available_evaluators(config.walker, config.team_size))
+        pool = config.evaluators or [e for e in builtin if e not in shaping]
         self.pool: dict[str, str] = {n: n for n in pool}
         self.counters = {"env_steps": 0, "matches": 0, "rounds": 0, "steps_since_evolution": 0,
                          "evaluations": 0, "last_eval_steps": -1, "elapsed_s": 0.0,
@@ -201,8 +206,8 @@ class Stage3Run:
     # ------------------------------------------------------------------ construction
     def _priors(self) -> list[Any]:
         cfg = self.config
-        priors = load_drill_priors(cfg.priors, cfg.decoder) if cfg.use_priors else []
-        if cfg.regularise_to:
+        priors = load_drill_priors(cfg.priors, cfg.decoder_file()) if cfg.use_priors else []
+        if cfg.regularise_to and cfg.use_prior_kl:
             policy, _ = load_policy_snapshot(cfg.regularise_to, self.observation_space,
                                              self.action_space)
             priors.append(PolicyPrior(policy))
@@ -461,33 +466,48 @@ class Stage3Run:
             self.tb.add_scalar("elo/top1", best[0][1], c["env_steps"])
             self.tb.add_scalar("elo/top3_mean", float(np.mean([r for _, r in best])),
                                c["env_steps"])
-        if cfg.snapshot_every_evals and c["evaluations"] % cfg.snapshot_every_evals == 0:
+        if (cfg.snapshot_every_evals and snapshots_join_pool(cfg.walker)
+                and c["evaluations"] % cfg.snapshot_every_evals == 0):
             self._snapshot(best[0][0])
         if cfg.past_opponents > 0:
             self._freeze_past(best[0][0])
 
-    def _freeze(self, name: str, rel: str) -> Path:
-        """Exports agent ``name``'s current policy to ``workdir / rel``."""
-        from baselines.league.agent import save_policy_snapshot
+    def _freeze(self, name: str, rel: str, critic: bool = True) -> Path:
+        """Exports agent ``name`` to ``workdir / rel`` as one agent file (``baselines.policy``):
+        policy, (with ``critic``) its multi-channel critic, the decoder it acts through."""
+        from baselines.mpo.networks import CriticNetwork
+        from baselines.policy import export_policy
 
-        c = self.counters
-        spec = self._call(self.names.index(name), "policy_spec")
+        c, cfg = self.counters, self.config
+        spec = self._call(self.names.index(name), "policy_spec", critic)
         config = MPOConfig.from_dict(spec["config"])
-        policy = PolicyNetwork(self.observation_space, int(np.prod(self.action_space.shape)),
-                               config, bounded=is_bounded(self.action_space))
+        size, bounded = int(np.prod(self.action_space.shape)), is_bounded(self.action_space)
+        policy = PolicyNetwork(self.observation_space, size, config, bounded=bounded)
         policy.load_state_dict(spec["weights"])
-        return save_policy_snapshot(policy, self.action_space, self.workdir / rel,
-                                    self.config.walker, self.walker_version,
-                                    {"agent": name, "env_steps": c["env_steps"],
-                                     "team_size": self.config.team_size,
-                                     "elo": round(self.elo.rating(name), 1)})
+        critic_net = None
+        if critic:
+            critic_net = CriticNetwork(self.observation_space, size, config, bounded=bounded)
+            critic_net.load_state_dict(spec["critic"])
+        if cfg.decoder and not hasattr(self, "_decoder_ref"):
+            from baselines.policy.decoders import decoder_reference
+
+            self._decoder_ref = decoder_reference(cfg.decoder_file())
+        return export_policy(
+            self.workdir / rel, policy, self.action_space, walker=cfg.walker,
+            walker_version=self.walker_version, decoder=getattr(self, "_decoder_ref", None),
+            critic=critic_net,
+            provenance={"stage": 3, "run": str(self.workdir.resolve()), "agent": name,
+                        "env_steps": c["env_steps"], "generation": cfg.generation,
+                        "preset": cfg.preset, "ablation": cfg.ablation},
+            metadata={"agent": name, "env_steps": c["env_steps"], "team_size": cfg.team_size,
+                      "elo": round(self.elo.rating(name), 1)})
 
     def _snapshot(self, name: str) -> None:
         """Freezes agent ``name`` into the evaluator pool (keeping ``max_snapshots``)."""
         c = self.counters
         snap = f"snapshot_{c['snapshots']}"
         rel = f"evaluators/{snap}.safetensors"
-        self._freeze(name, rel)
+        self._freeze(name, rel, critic=False)
         self.pool[snap] = rel
         self.elo.set(snap, self.elo.rating(name))
         c["snapshots"] += 1
@@ -500,7 +520,7 @@ class Stage3Run:
         the newest ``max_past_opponents``; its file lets a resumed run have it back."""
         k = self.counters["past_frozen"]
         rel = f"past/past_{k}.safetensors"
-        self._freeze(name, rel)
+        self._freeze(name, rel, critic=False)
         self.past.append(rel)
         self._past_specs.append(self._call(self.names.index(name), "policy_spec"))
         self.counters["past_frozen"] = k + 1
@@ -545,6 +565,8 @@ class Stage3Run:
         write_json(self.workdir / LEAGUE_FILE, self._state())
         for f in old:  # only after league.json names the new files
             (folder / f).unlink(missing_ok=True)
+        for name in self.names:  # every agent as its agent file (module docstring)
+            self._freeze(name, f"policies/{name}.safetensors")
         self.write_reports(plots)
 
     def _state(self) -> dict[str, Any]:

@@ -83,7 +83,7 @@ def test_numpy_matches_torch(tmp_path, case) -> None:
     path = export_policy(tmp_path / case, net, action_space, walker="boxhead",
                          walker_version="2020", metadata={"note": case})
     meta = json.loads(path.with_suffix(".json").read_text())
-    assert meta["format"] == "humanoid-football-policy" and meta["version"] == 1
+    assert meta["format"] == "humanoid-football-policy" and meta["version"] == 2
     assert meta["action_space"] == ("joints" if case == "mlp" else "npmp_latent")
     assert meta["note"] == case and meta["walker"] == "boxhead"
     if case.startswith("football"):
