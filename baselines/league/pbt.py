@@ -104,14 +104,19 @@ class PBTConfig:
     ``eligible_steps``: environment steps (all agents together) between evolution events
     (*Eligible*). ``crossover_rate``: per hyper-parameter probability of taking the parent's
     value (*Crossover*). ``mutation_rate``: per hyper-parameter probability of a perturbation
-    (*Mutate*). ``initial_fitness``: ``F_init`` of Algorithm 1.
+    (*Mutate*).
+
+    ``F_init`` of Algorithm 1 (the fitness of an agent before it has played, and of a child
+    after *Select*) is no field here: it is 0.5 by construction. The football payoff table's
+    beta prior ``B(1, 1)`` makes every unplayed pair 0.5, so a new or reset agent
+    (``PayoffTable.reset_agent``) has Nash-averaging fitness 0.5 (``baselines.league.payoff``);
+    a drill member is scored after its first round, before any selection.
     """
 
     specs: tuple[HyperSpec, ...] = ()
     eligible_steps: int = 1_000_000
     crossover_rate: float = 0.5
     mutation_rate: float = 0.5
-    initial_fitness: float = 0.5
 
     def __post_init__(self) -> None:
         names = [s.name for s in self.specs]
@@ -133,6 +138,7 @@ class PBTConfig:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> PBTConfig:
         d = dict(d)
+        d.pop("initial_fitness", None)  # written by older versions, never read (F_init above)
         d["specs"] = tuple(HyperSpec(**s) for s in d.get("specs", ()))
         return cls(**d)
 

@@ -286,7 +286,20 @@ def boxhead(**overrides: Any) -> Stage3Config:
       the state, with 0.02 the ninth population's top agent is outside on 40 / 23 / 19 %
       with spread 0.5-0.6 and beat random over 64 matches (+0.094, [+0.020, +0.167]).
     """
-    return Stage3Config(**{**_boxhead_settings(), **overrides})
+    return _build(_boxhead_settings(), overrides)
+
+
+def _build(settings: dict[str, Any], overrides: dict[str, Any]) -> Stage3Config:
+    """A preset's config: ``overrides`` replace ``settings``; the preset's own channel
+    settings apply to the channels the chosen ablation has (e.g. ``sparse`` drops the
+    shaping channels' settings), explicit ``channel_settings`` must all fit it."""
+    kw = {**settings, **overrides}
+    if "channel_settings" not in overrides:
+        names = {c.name for c in ABLATIONS[kw.get("ablation", "full")]["channels"]} \
+            if kw.get("ablation", "full") in ABLATIONS else set()
+        kw["channel_settings"] = {k: v for k, v in kw.get("channel_settings", {}).items()
+                                  if k in names}
+    return Stage3Config(**kw)
 
 
 def _boxhead_settings() -> dict[str, Any]:
@@ -326,7 +339,7 @@ def paper(**overrides: Any) -> Stage3Config:
     the package has them, else ``priors=``; ``python -m baselines.stage3`` says in one line
     when there are none), 16 agents, 45 s training matches, 64 evaluation matches of 90 s
     against the held-out humanoid pool, LSTM agents with the MPOConfig defaults."""
-    return Stage3Config(**{**_paper_settings(), **overrides})
+    return _build(_paper_settings(), overrides)
 
 
 #: What ``shrink`` sets: CI scale (seconds-long matches, a few evaluation matches).
@@ -356,7 +369,7 @@ def tiny(preset: str = "boxhead", **overrides: Any) -> Stage3Config:
     BoxHead run takes seconds, a paper one (humanoids, decoder, LSTM) about a minute."""
     settings = shrink(PRESET_SETTINGS[preset]())
     settings["preset"] = f"{preset}+tiny"
-    return Stage3Config(**{**settings, **overrides})
+    return _build(settings, overrides)
 
 
 PRESET_SETTINGS = {"boxhead": _boxhead_settings, "paper": _paper_settings}

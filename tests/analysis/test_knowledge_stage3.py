@@ -1,5 +1,5 @@
 """The knowledge analyses on a Stage 3 BoxHead run (1v1, feed-forward agents), loaded from its
-workdir: the top agent by Elo with its critic, or the exported policy without values."""
+workdir: the top agent's file with its critic, or a snapshot file (no critic) without values."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def run_dir(tmp_path_factory):
     workdir = tmp_path_factory.mktemp("stage3")
     config = tiny(population=2, train_time_limit=0.45, eval_time_limit=0.3, eval_matches=2,
                   max_env_steps=60, minutes=30.0, eval_every_steps=1000, eligible_steps=1000,
-                  snapshot_every_evals=0)
+                  snapshot_every_evals=1)
     run = Stage3Run(config, workdir, show_progress=False)
     run.run()
     run.close()
@@ -57,17 +57,16 @@ def test_a_run_dir_loads_its_top_agent_with_the_critic(run_dir):
     ratings = league["elo"]["ratings"]
     names = [f.split(".")[0] for f in league["agent_files"]]
     info = agent_info(str(run_dir))
-    assert info.kind == "stage3" and info.walker == "boxhead" and info.team_size == 1
-    assert info.path.parent == run_dir / "agents"
-    assert ratings[info.path.name.split(".")[0]] == max(ratings[n] for n in names)
-    best = json.loads((run_dir / "best_agent.json").read_text())["agent"]
-    assert info.path.name.startswith(best + ".")
+    assert info.kind == "policy_file" and info.walker == "boxhead" and info.team_size == 1
+    assert info.path.parent == run_dir / "policies"  # the agent file, not the resume state
+    top = info.path.name.split(".")[0]
+    assert ratings[top] == max(ratings[n] for n in names)
 
     env = football_env.parallel_env(walker="boxhead", team_size=1, time_limit=1.0)
     agent = load_agent(str(run_dir), *_spaces(env))
     assert isinstance(agent, MPOPolicy) and agent.initial_state(2) == ()  # feed-forward
     assert value_channels(agent) == tuple(c.name for c in FOOTBALL_CHANNELS)
-    theta = torch.load(info.path, weights_only=True)["theta"]
+    theta = league["thetas"][names.index(top)]
     assert agent.channel_weights[0] == pytest.approx(theta["alpha/scoring"])
     obs, _ = env.reset(seed=0)
     batch = stack_observations([obs["home_0"], obs["away_0"]])
@@ -75,21 +74,29 @@ def test_a_run_dir_loads_its_top_agent_with_the_critic(run_dir):
     assert out.values.shape == (2, 4) and np.all(np.isfinite(out.values))
     assert out.core.shape == (2, agent.policy.torso.out_dim)  # the torso output
 
-    # The exported copy of the same agent: same policy and torso, no values; and both accept
-    # the 2v2 probe's observations (player attention of any size).
-    exported = load_agent(str(run_dir / "best_agent.json"), *_spaces(env))
+    # A snapshot of the same run (a file without a critic): same kind of policy and torso, no
+    # values; both accept the 2v2 probe's observations (player attention of any size).
+    snapshot = run_dir / "evaluators" / "snapshot_0.json"
+    exported = load_agent(str(snapshot), *_spaces(env))
     assert value_channels(exported) == ()
+    same = load_agent(str(run_dir / "policies" / f"{exported.metadata['agent']}.json"),
+                      *_spaces(env))
     probe = football_env.parallel_env(scenario="probe", walker="boxhead")
     pobs, _ = probe.reset(seed=0)
     pbatch = stack_observations([pobs["home_0"], pobs["home_1"]])
-    ours, theirs = step(agent, pbatch, ()), step(exported, pbatch, ())
-    np.testing.assert_allclose(theirs.mean, ours.mean, rtol=1e-4, atol=1e-5)
-    np.testing.assert_allclose(theirs.core, ours.core, rtol=1e-4, atol=1e-5)
+    ours, theirs = step(same, pbatch, ()), step(exported, pbatch, ())
     assert theirs.values is None and ours.values.shape == (2, 4)
+    assert theirs.mean.shape == ours.mean.shape and theirs.core.shape == ours.core.shape
+    # The torch agent built from the file acts as the file's NumPy policy does.
+    from baselines.policy import load_policy
 
-    other = next(f for f in league["agent_files"] if not f.startswith(info.path.name))
-    assert agent_info(str(run_dir / "agents" / other)).label.startswith(other.split(".")[0])
-    assert isinstance(load_agent(str(run_dir / "agents" / other), *_spaces(env)), MPOPolicy)
+    numpy_twin = step(load_policy(info.path), pbatch, ())
+    np.testing.assert_allclose(numpy_twin.mean, step(agent, pbatch, ()).mean, rtol=1e-4,
+                               atol=1e-5)
+
+    # The resume checkpoints are private to the run: the analyses point to the agent files.
+    with pytest.raises(ValueError, match="resume checkpoint.*policies/agent_"):
+        load_agent(str(run_dir / "agents" / league["agent_files"][0]), *_spaces(env))
 
 
 def test_every_analysis_runs_on_the_run_dir(run_dir, tmp_path, capsys):
@@ -142,7 +149,7 @@ def test_every_analysis_runs_on_the_run_dir(run_dir, tmp_path, capsys):
 
 
 def test_an_exported_policy_is_analysed_without_values(run_dir, tmp_path):
-    agent = ["--agent", str(run_dir / "best_agent.json"), "--out", str(tmp_path)]
+    agent = ["--agent", str(run_dir / "evaluators" / "snapshot_0.json"), "--out", str(tmp_path)]
     cli.main(["probe", *agent, "--episodes", "1", "--kickoffs", "1", "--grid", "3"])
     cli.main(["prior-kl", *agent, "--games", "1", "--time-limit", "1"])
     probe = json.loads((tmp_path / "probe.json").read_text())

@@ -153,8 +153,15 @@ def test_the_least_fit_agent_inherits_and_an_all_draw_league_does_not_evolve(tmp
 def test_ablations_choose_channels_and_priors():
     assert [c.name for c in tiny(ablation="sparse").channels] == ["scoring", "conceding"]
     assert "territory" in [c.name for c in tiny(ablation="coordination").channels]
-    assert not tiny(ablation="no_priors", priors=("a.safetensors",)).use_priors
     assert tiny(priors=("a.safetensors",)).use_priors
+    assert tiny(regularise_to="gen1.json").num_priors() == 1
+    # no_priors is lambda = 0: no prior-KL term at all, so priors or a teacher contradict it.
+    no_priors = tiny(ablation="no_priors")
+    assert not no_priors.use_priors and no_priors.num_priors() == 0
+    assert "lambda" not in {s.name for s in no_priors.pbt().specs}
+    for given in ({"priors": ("a.safetensors",)}, {"regularise_to": "gen1.json"}):
+        with pytest.raises(ValueError, match="lambda = 0"):
+            tiny(ablation="no_priors", **given)
     assert set(ABLATIONS) == {"full", "sparse", "no_priors", "coordination"}
     names = {s.name for s in tiny().pbt().specs}
     assert "lambda" not in names and "alpha/closest_velocity_to_ball" in names
@@ -173,7 +180,9 @@ def test_channel_settings_and_learning_rates_set_where_pbt_starts():
     assert (specs["alpha/scoring"].init_low, specs["alpha/scoring"].init_high) == (1.5, 6.0)
     assert specs["gamma/velocity_ball_to_goal"].init_low == pytest.approx(0.98)
     assert (specs["policy_lr"].init_low, specs["policy_lr"].init_high) == (5e-4, 2e-3)
-    assert tiny().channels[2].alpha == 0.01  # the football default elsewhere
+    # --tiny shrinks the preset, keeping its channels; the paper preset has football's.
+    assert tiny().channels[2].alpha == 0.3 and tiny("paper").channels[2].alpha == 0.01
+    assert [c.name for c in boxhead(ablation="sparse").channels] == ["scoring", "conceding"]
     with pytest.raises(ValueError, match="territory"):
         tiny(channel_settings={"territory": {"alpha": 1.0}})  # not in the 'full' ablation
     with pytest.raises(ValueError, match="positive"):
