@@ -85,7 +85,7 @@ def shipped_policy_path(name: str) -> Path:
     """The JSON file of shipped policy ``name`` (its weights lie beside it)."""
     if name not in SHIPPED:
         raise ValueError(f"no shipped policy {name!r}; shipped: {list(SHIPPED)}")
-    return Path(__file__).parent / "data" / f"{name}.json"
+    return _DATA / f"{name}.json"
 
 
 def shipped_policy_fits(name: str, walker: str, team_size: int) -> bool:

@@ -191,3 +191,27 @@ def test_the_pipeline_runs_stage2_and_stage3_with_the_paper_preset(monkeypatch, 
     assert (cfg.preset, cfg.walker, cfg.team_size) == ("paper+tiny", "humanoid", 2)
     assert cfg.decoder == str(decoder) and cfg.use_priors and len(cfg.priors) == 4
     assert cfg.mpo["use_lstm"] and cfg.train_time_limit == 1.0
+
+
+def test_the_humanoid_pool_is_held_out_and_takes_shipped_players(paper_run, monkeypatch,
+                                                                  tmp_path):
+    """Humanoid Elo is measured against ``random`` plus every trained humanoid player shipped
+    in ``football_env/data`` (none today), never the population's own rolling snapshots."""
+    import shutil
+
+    from baselines.league import humanoid_pool
+    from football_env import policies
+
+    assert humanoid_pool.humanoid_evaluators(2) == ["random"]  # what ships today
+    assert not humanoid_pool.snapshots_join_pool("humanoid")
+    assert humanoid_pool.snapshots_join_pool("boxhead")
+    _, s3 = paper_run
+    for suffix in (".json", ".safetensors"):  # ship the run's agent as a frozen player
+        shutil.copy(s3 / f"best_agent{suffix}", tmp_path / f"humanoid_gen1{suffix}")
+    monkeypatch.setattr(policies, "_DATA", tmp_path)
+    monkeypatch.setattr(policies, "SHIPPED", ("humanoid_gen1",))
+    assert humanoid_pool.humanoid_evaluators(2) == ["random", "humanoid_gen1"]
+    assert humanoid_pool.humanoid_evaluators(1) == ["random"]  # trained 2v2: not for 1v1
+    env = football_env.parallel_env(walker="humanoid", team_size=2, time_limit=1.0)
+    assert isinstance(policies.resolve_policy("humanoid_gen1", env, "away_0"),
+                      policies.DecodedPolicy)
