@@ -13,8 +13,9 @@ Population Fitness Measure", evaluated as in Sec. 4.2. One *round*:
 5. Eligible -> Select (child = minimum Nash-averaging fitness, parent uniform) -> inherit
    networks -> Mutate(Crossover(theta^h)); the child's payoff counts are reset.
 6. Every ``eval_every_steps``: each agent plays ``eval_matches`` against the held-out evaluator
-   pool (never trained against) and Elo is updated; every ``snapshot_every_evals`` rounds the
-   top agent is frozen into the pool.
+   pool (never trained against) and Elo is updated; in BoxHead runs every
+   ``snapshot_every_evals`` rounds the top agent is frozen into the pool (humanoid runs keep
+   their held-out pool, ``baselines.league.humanoid_pool``).
 
 Files in the workdir (all written atomically; resumable with ``resume=True``):
 ``config.json``, ``league.json`` (counters, theta^h, payoff counts, Elo, evaluator pool, RNG
