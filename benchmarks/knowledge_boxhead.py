@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--run", required=True, type=Path, help="Stage 3 workdir")
     p.add_argument("--out", required=True, type=Path, help="report folder")
     p.add_argument("--agent", default=None,
-                   help="agent spec instead of the run's top agent (e.g. RUN/agents/x.pt)")
+                   help="agent spec instead of the run's top agent (e.g. "
+                        "RUN/policies/agent_1.json)")
     p.add_argument("--prior", action="append", default=[], help="NAME=AGENT for prior-kl")
     p.add_argument("--quick", action="store_true", help="smoke settings (about a minute)")
     p.add_argument("--seed", type=int, default=0)

@@ -237,10 +237,10 @@ def probe_notes(agent: Policy, trained_team_size: int | None) -> list[str]:
                      "number of players), but its teammate encoder never saw a teammate in "
                      "training, so it cannot be expected to pass to the receiver.")
     if "scoring" not in value_channels(agent):
-        notes.append("The agent has no per-channel values (an exported policy carries no "
-                     "critic), so the pass-value correlation and the value maps are skipped; "
-                     "analyse the Stage 3 agent itself (`--agent RUN_DIR` or "
-                     "`RUN_DIR/agents/agent_<i>.<n>.pt`) for them.")
+        notes.append("The agent has no per-channel values (its file carries no critic), so "
+                     "the pass-value correlation and the value maps are skipped; analyse "
+                     "an agent file with its critic (`--agent RUN_DIR` or "
+                     "`RUN_DIR/policies/agent_<i>.json`) for them.")
     return notes
 
 

@@ -231,8 +231,8 @@ def write_prior_kl(rollouts: Sequence[Rollout], out_dir: str | Path, window_s: f
                    [n, f"{timeline['weights'][n]:.3g}", f"{v:.4g}"] for n, v in values.items()]),
                ""]
     else:
-        md += ["The agent has no per-channel values (an exported policy carries no critic): "
-               "no value timeline; analyse the Stage 3 agent itself (`--agent RUN_DIR`).", ""]
+        md += ["The agent has no per-channel values (its file carries no critic): no value "
+               "timeline; analyse an agent file with its critic (`--agent RUN_DIR`).", ""]
     md += [f"![{title}]({path.name})\n" for title, path in figures.items()]
     return write_analysis(out_dir, "prior_kl", "\n".join(md),
                           {**meta, "kicks": n_kicks, "window_steps": window, "dt": dt,

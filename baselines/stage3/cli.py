@@ -5,7 +5,7 @@ Examples::
     python -m baselines.stage3 --walker boxhead --population 4 --minutes 90 --workdir runs/s3
     python -m baselines.stage3 --workdir runs/s3 --resume --minutes 120   # extend a run
     python -m baselines.stage3 --tiny --workdir /tmp/s3                   # CI smoke run
-    python -m baselines.stage3 --preset paper --tiny --priors D/priors/*.safetensors \
+    python -m baselines.stage3 --preset paper --tiny --priors D/priors/*.safetensors \\
         --workdir /tmp/p3                    # the paper's setup at CI scale (humanoid, NPMP)
     python -m baselines.stage3 --backend ray --workers 2 --workdir runs/s3r
     python -m baselines.stage3 --workdir runs/gen2 --regularise-to \\
