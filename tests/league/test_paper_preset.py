@@ -215,3 +215,39 @@ def test_the_humanoid_pool_is_held_out_and_takes_shipped_players(paper_run, monk
     env = football_env.parallel_env(walker="humanoid", team_size=2, time_limit=1.0)
     assert isinstance(policies.resolve_policy("humanoid_gen1", env, "away_0"),
                       policies.DecodedPolicy)
+
+
+def test_the_recorder_records_a_match_of_the_latent_agent(paper_run, tmp_path, capsys):
+    from baselines.analysis import cli
+    from baselines.analysis.recording import load_recording
+
+    _, s3 = paper_run
+    out = tmp_path / "match.npz"
+    cli.main(["record", "--walker", "humanoid", "--home", str(s3 / "best_agent.json"),
+              "--time-limit", "0.6", "--out", str(out)])
+    capsys.readouterr()
+    recording = load_recording(out)
+    assert recording.metadata["policies"]["home"] == str(s3 / "best_agent.json")
+    assert recording.n_steps >= 20 and recording.n_players == 4
+
+
+def test_shipped_humanoid_priors_are_used_by_the_paper_preset(paper_run, monkeypatch,
+                                                              tmp_path):
+    """Once humanoid drill priors ship (``baselines/stage2/data``), ``--preset paper`` uses
+    those distilled through its decoder without being told; others are ignored."""
+    import shutil
+
+    from baselines.stage2 import shipped
+    from baselines.stage3.config import paper
+
+    s2, _ = paper_run
+    assert shipped.shipped_drill_priors("npmp_decoder_2019") == []  # none ship today
+    for suffix in (".json", ".safetensors"):
+        shutil.copy(s2 / "priors" / f"follow{suffix}", tmp_path / f"follow{suffix}")
+        shutil.copy(s2 / "priors" / f"follow{suffix}", tmp_path / f"shoot{suffix}")
+    meta = json.loads((tmp_path / "shoot.json").read_text())
+    (tmp_path / "shoot.json").write_text(json.dumps({**meta, "decoder_sha256": "0" * 64}))
+    monkeypatch.setattr(shipped, "shipped_priors_dir", lambda: tmp_path)
+    cfg = paper()
+    assert cfg.priors == (str(tmp_path / "follow.safetensors"),) and cfg.use_priors
+    assert stage3_cli.missing_priors(cfg) is None
