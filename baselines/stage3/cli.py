@@ -118,18 +118,6 @@ def config_from_args(args: argparse.Namespace) -> Any:
     return PRESETS[args.preset](**overrides)
 
 
-def missing_priors(config: Any) -> str | None:
-    """The one-line reason a config that should regularise to drill priors cannot, or None:
-    the paper preset with the prior-KL on, no priors given and none shipped."""
-    if (config.preset.startswith("paper") and config.use_prior_kl and not config.priors
-            and not config.regularise_to):
-        return ("stage3 --preset paper: no humanoid drill priors ship with this package "
-                "(baselines/stage2/data) and none were given; pass --priors "
-                "DIR/priors/*.safetensors from `python -m baselines.stage2 [--tiny] --workdir "
-                "DIR`, or --ablation no_priors to train without them")
-    return None
-
-
 def record_command(workdir: str | Path, argv: list[str]) -> None:
     """Appends this invocation to ``workdir/commands.txt`` (UTC time, tab, the command):
     the run's provenance, resumes included (``benchmarks/league_boxhead.py --ship``)."""
@@ -156,9 +144,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     config = config_from_args(args)
-    reason = None if args.resume else missing_priors(config)
+    reason = None if args.resume else config.missing_priors()
     if reason:
-        raise SystemExit(reason)
+        raise SystemExit(f"stage3: {reason}")
     run = Stage3Run(config, args.workdir, resume=args.resume, backend=args.backend,
                     num_workers=args.workers, ray_address=args.ray_address,
                     show_progress=not args.no_progress)

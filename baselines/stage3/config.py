@@ -202,6 +202,17 @@ class Stage3Config:
         return (len(self.priors) if self.use_priors else 0) + int(
             self.use_prior_kl and self.regularise_to is not None)
 
+    def missing_priors(self) -> str | None:
+        """The one-line reason this config cannot be the paper's system, or None: the paper
+        preset with the prior-KL on, but no drill priors given and none shipped."""
+        if (self.preset.startswith("paper") and self.use_prior_kl and not self.priors
+                and not self.regularise_to):
+            return ("--preset paper: no humanoid drill priors ship with this package "
+                    "(baselines/stage2/data) and none were given; pass --priors "
+                    "DIR/priors/*.safetensors from `python -m baselines.stage2 [--tiny] "
+                    "--workdir DIR`, or --ablation no_priors to train without them")
+        return None
+
     def decoder_file(self) -> str | None:
         """The NPMP decoder's file: ``decoder`` itself, or the shipped decoder of that name."""
         from pathlib import Path

@@ -162,6 +162,8 @@ class Stage3Run:
             # Budgets may be extended on resume; everything else comes from the saved run.
             saved.minutes, saved.max_env_steps = config.minutes, config.max_env_steps
             config = saved
+        elif config.missing_priors():  # a new run of the paper preset needs its priors
+            raise ValueError(config.missing_priors())
         self.config = config
         write_json(self.workdir / CONFIG_FILE, config.to_dict())
         self.show_progress = show_progress

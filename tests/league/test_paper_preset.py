@@ -68,6 +68,10 @@ def test_the_paper_preset_says_in_one_line_when_no_priors_are_available(tmp_path
     assert "\n" not in message and "no humanoid drill priors ship" in message
     assert "--priors" in message and "--ablation no_priors" in message
     assert not (tmp_path / "league.json").exists()
+    from baselines.stage3.train import Stage3Run
+
+    with pytest.raises(ValueError, match="no humanoid drill priors ship"):  # the API says so too
+        Stage3Run(tiny("paper"), tmp_path / "api", show_progress=False)
 
 
 def test_the_run_acts_in_the_latent_space_with_the_prior_kl(paper_run):
@@ -250,4 +254,4 @@ def test_shipped_humanoid_priors_are_used_by_the_paper_preset(paper_run, monkeyp
     monkeypatch.setattr(shipped, "shipped_priors_dir", lambda: tmp_path)
     cfg = paper()
     assert cfg.priors == (str(tmp_path / "follow.safetensors"),) and cfg.use_priors
-    assert stage3_cli.missing_priors(cfg) is None
+    assert cfg.missing_priors() is None
