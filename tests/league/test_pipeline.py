@@ -51,3 +51,11 @@ def test_tiny_pipeline_runs_end_to_end(tmp_path):
         assert p.exists()
     for name in ("elo.csv", "fitness.csv", "payoff.csv", "elo.png", "payoff.png"):
         assert (tmp_path / "stage3" / name).exists()
+    import json  # the paper's setup, shrunk: Stage 1's decoder, Stage 2's four priors
+
+    config = json.loads((tmp_path / "stage3" / "config.json").read_text())
+    assert config["preset"] == "paper+tiny" and config["walker"] == "humanoid"
+    assert config["decoder"] == str(tmp_path / "stage1" / "npmp" / "decoder.safetensors")
+    assert len(config["priors"]) == 4 and config["mpo"]["use_lstm"]
+    agent = json.loads((tmp_path / "stage3" / "policies" / "agent_0.json").read_text())
+    assert agent["action_space"] == "npmp_latent" and agent["decoder"]["name"] == "decoder"
