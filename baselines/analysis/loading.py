@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from baselines.analysis.agent import MPOPolicy
-from baselines.common.files import MAX_STATE_JSON_BYTES, plain_name, read_json
+from baselines.common.files import MAX_STATE_JSON_BYTES, inside, read_json
 from baselines.policy import Policy
 
 RUN_CONFIG, RUN_LEAGUE = "config.json", "league.json"  # baselines.stage3.train's file names
@@ -74,7 +74,7 @@ def top_agent_file(run: str | Path) -> Path:
 
     run = Path(run)
     league = _read_json(run / RUN_LEAGUE)
-    names = [plain_name(_agent_name(Path(f)), f"agent name in {run / RUN_LEAGUE}")
+    names = [_agent_name(inside(run / "agents", f, f"agent file of {run / RUN_LEAGUE}"))
              for f in league.get("agent_files", [])]
     ratings = league.get("elo", {}).get("ratings", {})
     rated = [n for n in names if n in ratings]
