@@ -5,12 +5,14 @@ acts only together with the frozen Stage 1 decoder it was trained through. Its p
 records that decoder (``decoder_reference``)::
 
     "decoder": {"name": "npmp_decoder_2019", "sha256": "...", "latent_size": 60,
-                "action_size": 56, "walker_version": "2019", "path": "/abs/path/as/trained"}
+                "action_size": 56, "walker_version": "2019", "path": "../npmp/decoder.safetensors"}
 
 ``find_decoder(reference, policy_file, decoder=None)`` loads it back, checking the hash:
 the ``decoder`` given (a path), else the decoder shipped in ``wrappers/data`` under that name,
-else a file of that name beside the policy file, else the recorded ``path``. A decoder with
-another hash is refused (a latent means nothing in another decoder's space).
+else a file of that name beside the policy file, else the recorded ``path`` (relative to the
+policy file's folder, so a shared file names no one's home directory; absent for shipped
+decoders). A decoder with another hash is refused (a latent means nothing in another decoder's
+space).
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ from baselines.common.files import file_sha256
 
 
 def decoder_reference(path: str | Path) -> dict[str, Any]:
-    """What a policy file records of the decoder file at ``path``."""
+    """What a policy file records of the decoder file at ``path`` (its ``path`` absolute here;
+    :func:`relative_reference` makes it relative to the policy file when one is written)."""
     from wrappers import NPMPDecoder
 
     path = Path(path).resolve()
@@ -31,6 +34,23 @@ def decoder_reference(path: str | Path) -> dict[str, Any]:
     return {"name": path.stem, "sha256": file_sha256(path),
             "latent_size": decoder.latent_size, "action_size": decoder.action_size,
             "walker_version": str(decoder.metadata.get("walker_version")), "path": str(path)}
+
+
+def relative_reference(reference: Mapping[str, Any], policy_file: str | Path) -> dict[str, Any]:
+    """``reference`` as written into ``policy_file``: ``path`` relative to its folder, or
+    dropped for a decoder shipped in ``wrappers/data`` (found by name)."""
+    import os
+
+    out = dict(reference)
+    recorded = out.pop("path", None)
+    if recorded and Path(str(recorded)).is_absolute():
+        shipped = _candidates({"name": out["name"]}, Path(policy_file))[0]
+        if not (shipped.is_file() and file_sha256(shipped) == out["sha256"]):
+            folder = Path(policy_file).resolve().parent
+            out["path"] = os.path.relpath(str(recorded), str(folder))
+    elif recorded:
+        out["path"] = str(recorded)
+    return out
 
 
 def check_reference(reference: Any, where: str, latent_size: int) -> None:
@@ -51,7 +71,7 @@ def _candidates(reference: Mapping[str, Any], policy_file: Path) -> list[Path]:
     shipped = Path(str(importlib.resources.files("wrappers") / "data" / f"{name}.safetensors"))
     out = [shipped, policy_file.parent / f"{name}.safetensors"]
     if reference.get("path"):
-        out.append(Path(str(reference["path"])))
+        out.append(policy_file.parent / str(reference["path"]))  # an absolute one stays absolute
     return out
 
 

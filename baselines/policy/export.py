@@ -180,8 +180,12 @@ def export_policy(
         if key in meta:
             raise ValueError(f"metadata key {key!r} is reserved by the policy format")
         meta[key] = value
-    text = json.dumps(meta, indent=1)
     weights, json_path = policy_paths(path)
+    if reference is not None:
+        from baselines.policy.decoders import relative_reference
+
+        meta["decoder"] = relative_reference(reference, json_path)
+    text = json.dumps(meta, indent=1)
     tensors.update({CRITIC_PREFIX + k: v for k, v in critic_tensors.items()})
     with atomic_path(weights) as tmp:
         save_file(tensors, str(tmp), metadata={POLICY_FORMAT: text})

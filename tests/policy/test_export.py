@@ -206,3 +206,29 @@ def test_football_policies_take_any_player_count_and_expose_the_torso(tmp_path) 
     obs["opponents"] = obs["opponents"][:, :4]
     with pytest.raises(ValueError, match=r"'opponents'.*expected \(n, 5\)"):
         policy.distribution(obs, policy.initial_state())
+
+
+def test_decoder_is_recorded_without_local_paths_and_found_after_a_move(tmp_path) -> None:
+    """A latent policy names its decoder by name and hash; a path only relative to the policy
+    file (none for the shipped decoder), so shared files leak no home directory and a run
+    folder moved elsewhere still finds its own decoder."""
+    import shutil
+
+    from wrappers.npmp import shipped_decoder_path
+
+    latent = _box(60)
+    net = _net(BOX, latent)
+    shipped = tmp_path / "a" / "shipped.json"
+    export_policy(shipped, net, latent, decoder=shipped_decoder_path("2019"))
+    assert "path" not in json.loads(shipped.read_text())["decoder"]
+
+    run = tmp_path / "run"
+    (run / "npmp").mkdir(parents=True)
+    own = shutil.copy(shipped_decoder_path("2019"), run / "npmp" / "own_decoder.safetensors")
+    export_policy(run / "policies" / "agent_0", net, latent, decoder=own)
+    text = (run / "policies" / "agent_0.json").read_text()
+    assert json.loads(text)["decoder"]["path"] == "../npmp/own_decoder.safetensors"
+    assert str(tmp_path) not in text
+    moved = shutil.move(run, tmp_path / "elsewhere")
+    policy = load_policy(f"{moved}/policies/agent_0.json")
+    assert policy.decoder.latent_size == 60
