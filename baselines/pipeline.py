@@ -129,4 +129,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from baselines.common.extras import exit_on_missing_extra
+
+    with exit_on_missing_extra("python -m baselines.pipeline"):
+        main()

@@ -8,6 +8,7 @@ transferable drill prior sees. See ``docs/drills.md``.
 
 from __future__ import annotations
 
+import football_env  # noqa: F401 - chooses the GL backend before mujoco is imported
 from drills.dribble import DribbleEnv
 from drills.follow import FollowEnv
 from drills.kick_to_target import KickToTargetEnv

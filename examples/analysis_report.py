@@ -14,7 +14,10 @@ from pathlib import Path
 
 import football_env
 from baselines.analysis.recorder import RecordingWrapper, play_episode
-from baselines.analysis.report import write_report
+from baselines.common.extras import exit_on_missing_extra
+
+with exit_on_missing_extra("examples/analysis_report.py"):  # the analysis extra
+    from baselines.analysis.report import write_report
 
 
 def main() -> None:

@@ -10,28 +10,9 @@ the module: ``gym.make("football_env:HumanoidDribble-v0")``.
 
 from __future__ import annotations
 
-import os
-import sys
+from football_env.gl import choose_backend
 
-
-def _choose_headless_backend() -> None:
-    """On a headless Linux machine, render offscreen with OSMesa (CPU) or EGL,
-    whichever library is installed, unless the user chose ``MUJOCO_GL``. Must run
-    before mujoco / dm_control are first imported."""
-    from ctypes.util import find_library
-
-    if not sys.platform.startswith("linux") or "MUJOCO_GL" in os.environ:
-        return
-    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        return
-    for backend, library in (("osmesa", "OSMesa"), ("egl", "EGL")):
-        if find_library(library):
-            os.environ["MUJOCO_GL"] = backend
-            os.environ.setdefault("PYOPENGL_PLATFORM", backend)
-            return
-
-
-_choose_headless_backend()
+choose_backend()  # before mujoco is first imported (football_env.gl)
 
 import gymnasium as gym  # noqa: E402
 

@@ -17,16 +17,17 @@ import time
 from typing import Any
 
 import football_env
+from baselines.common.progress import say
 from football_env import constants
-from football_env.cli import DefaultsHelpFormatter
-from football_env.policies import POLICIES, team_policies
+from football_env.cli import DefaultsHelpFormatter, match_policies, usage_error
+from football_env.policies import POLICIES
 from football_env.render import HARDWARE_SIZE, SOFTWARE_SIZE, overlay_scoreboard
 
 #: The best team the project ships, per walker (player order; repeated for larger teams).
 DEFAULT_TEAMS = {"boxhead": "chaser_shooter,defender", "humanoid": "random"}
 
 
-def _parse(argv=None) -> argparse.Namespace:
+def _parser() -> argparse.ArgumentParser:
     names = ", ".join(POLICIES)
     teams = "; ".join(f"{walker}: {team}" for walker, team in DEFAULT_TEAMS.items())
     parser = argparse.ArgumentParser(
@@ -52,7 +53,7 @@ def _parse(argv=None) -> argparse.Namespace:
     parser.add_argument("--height", type=int, default=None,
                         help=f"video frame height (pixels; default {HARDWARE_SIZE[1]}, or "
                              f"{SOFTWARE_SIZE[1]} on a software renderer)")
-    return parser.parse_args(argv)
+    return parser
 
 
 def _video_writer(path: str, fps: float):
@@ -69,13 +70,10 @@ def _video_writer(path: str, fps: float):
 
 
 def _progress(total: int):
-    """A progress bar over control steps (``baselines.common.progress``, tqdm), or None."""
-    try:
-        from baselines.common.progress import progress
+    """A progress bar over control steps (``baselines.common.progress``, tqdm)."""
+    from baselines.common.progress import progress
 
-        return progress(total=total, unit="step", desc="playing")
-    except ImportError:
-        return None
+    return progress(total=total, unit="step", desc="playing")
 
 
 def _goal(info: dict[str, Any], agents: list[str]) -> tuple[int, str | None] | None:
@@ -87,17 +85,20 @@ def _goal(info: dict[str, Any], agents: list[str]) -> tuple[int, str | None] | N
 
 
 def main(argv=None) -> dict:
-    args = _parse(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
     home_spec = args.home or DEFAULT_TEAMS[args.walker]
     away_spec = args.away or DEFAULT_TEAMS[args.walker]
+    try:
+        env = football_env.parallel_env(
+            team_size=args.team_size, walker=args.walker, time_limit=args.time_limit,
+            render_mode="rgb_array" if args.video else None,
+            render_width=args.width, render_height=args.height,
+        )
+    except ValueError as error:  # an option out of range: one line, as argparse's
+        usage_error(parser, error)
+    policies = match_policies(parser, env, home_spec, away_spec, args.seed)
     writer = _video_writer(args.video, fps=1.0 / (constants.CONTROL_TIMESTEP * args.video_every))
-    env = football_env.parallel_env(
-        team_size=args.team_size, walker=args.walker, time_limit=args.time_limit,
-        render_mode="rgb_array" if writer else None,
-        render_width=args.width, render_height=args.height,
-    )
-    policies = {**team_policies(home_spec, env, "home", seed=args.seed),
-                **team_policies(away_spec, env, "away", seed=args.seed + 1)}
     observations, infos = env.reset(seed=args.seed)
     agents = list(env.possible_agents)
     for policy in policies.values():
@@ -127,7 +128,7 @@ def main(argv=None) -> dict:
             frame = env.render()
             renderer = env._renderer
         except RuntimeError as error:  # no offscreen GL here: play on without video
-            print(f"no video: {error}")
+            say(f"no video: {error}")
             writer.close()
             writer = None
             return
@@ -140,7 +141,7 @@ def main(argv=None) -> dict:
         if frames == 4:
             per_frame = timed[0] / 3
             total = per_frame * (n_steps // args.video_every - 3)
-            print(f"rendering  {renderer.describe()}, {renderer.width}x{renderer.height}: "
+            say(f"rendering  {renderer.describe()}, {renderer.width}x{renderer.height}: "
                   f"{per_frame:.2f} s/frame, about {total / 60:.1f} min more for the video")
 
     try:
@@ -163,7 +164,7 @@ def main(argv=None) -> dict:
                 scorer = f" ({goal[1]})" if goal[1] else ""
                 message = (f"goal       {steps * env.control_timestep:5.1f} s  "
                            f"{('home', 'away')[goal[0]]}{scorer}  {score[0]}-{score[1]}")
-                (bar.write if bar is not None else print)(message)
+                say(message)
             if writer and steps % args.video_every == 0:
                 render_frame()
             if bar is not None:
@@ -203,4 +204,7 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    from baselines.common.extras import exit_on_missing_extra
+
+    with exit_on_missing_extra("python -m football_env"):
+        main()

@@ -1,5 +1,6 @@
 """Rendering: offscreen RGB frames (headless with ``MUJOCO_GL=osmesa`` or ``egl``) and
-the interactive MuJoCo viewer for ``render_mode="human"``."""
+the interactive MuJoCo viewer for ``render_mode="human"``. Without a usable GL backend both
+raise ``football_env.gl.RenderingUnavailable`` (a ``RuntimeError``) with the fix."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ from collections.abc import Callable
 
 import mujoco
 import numpy as np
+
+from football_env.gl import RenderingUnavailable, open_renderer, viewer_problem
 
 RENDER_MODES = ("human", "rgb_array")
 #: Substrings of ``GL_RENDERER`` that name a CPU (software) rasteriser.
@@ -149,13 +152,10 @@ class MatchRenderer:
                 decorate(self._renderer.scene)
             return self._renderer.render().copy()
         if self._viewer is None:
+            problem = viewer_problem()  # GLFW without a display ends the process
+            if problem is not None:
+                raise RenderingUnavailable(problem)
             from mujoco import viewer
-
-            if os.environ.get("MUJOCO_GL") in ("osmesa", "egl"):
-                raise RuntimeError(
-                    "render_mode='human' needs a display (MUJOCO_GL is "
-                    f"{os.environ['MUJOCO_GL']!r}); use render_mode='rgb_array' headless"
-                )
 
             self._viewer = viewer.launch_passive(self.model, data)
         self._viewer.cam.lookat[:] = self.camera.lookat
@@ -171,13 +171,7 @@ class MatchRenderer:
         visual = self.model.vis.global_
         visual.offwidth = max(visual.offwidth, self.width)
         visual.offheight = max(visual.offheight, self.height)
-        try:
-            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
-        except mujoco.FatalError as error:
-            raise RuntimeError(
-                f"offscreen rendering failed ({error}); on a headless machine set "
-                "MUJOCO_GL=osmesa or egl before mujoco is first imported"
-            ) from error
+        self._renderer = open_renderer(self.model, self.height, self.width)
         self.gl_renderer = gl_renderer()
         self.software = is_software(self.backend, self.gl_renderer)
 

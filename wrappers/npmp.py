@@ -65,8 +65,9 @@ def read_safetensors(path: str | Path, key: str, file_format: str,
     tensors ``shapes_of(metadata)`` names with those shapes, floating and finite; every error
     names the file (and the tensor; ``what`` names the kind of file).
     """
-    from safetensors import safe_open
+    from baselines.common.extras import require
 
+    safe_open = require("safetensors", f"to read the NPMP {what}").safe_open
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path} not found")

@@ -1,3 +1,8 @@
-from baselines.analysis.cli import main
+"""``python -m baselines.analysis`` (see ``baselines.analysis.cli``)."""
 
-main()
+from baselines.common.extras import exit_on_missing_extra
+
+with exit_on_missing_extra("python -m baselines.analysis"):
+    from baselines.analysis.cli import main
+
+    main()

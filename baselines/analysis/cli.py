@@ -15,27 +15,39 @@ from baselines.analysis.recording import load_recording
 def _record(args: argparse.Namespace) -> None:
     import football_env
     from baselines.analysis.recorder import RecordingWrapper, play_episode
+    from baselines.common.progress import progress
     from football_env.__main__ import DEFAULT_TEAMS
-    from football_env.policies import team_policies
+    from football_env.cli import match_policies, usage_error
 
     kwargs = {"team_size": args.team_size, "time_limit": args.time_limit, "walker": args.walker}
-    env = football_env.parallel_env(**kwargs)
+    try:
+        env = football_env.parallel_env(**kwargs)
+    except ValueError as error:  # an option out of range: one line, as argparse's
+        usage_error(args.parser, error)
     home = args.home or DEFAULT_TEAMS[args.walker]
     away = args.away or DEFAULT_TEAMS[args.walker]
-    policies = {**team_policies(home, env, "home", seed=args.seed),
-                **team_policies(away, env, "away", seed=args.seed + 1)}
+    policies = match_policies(args.parser, env, home, away, args.seed)
     out = Path(args.out)
     metadata = {"teams": {"home": args.home_label, "away": args.away_label},
                 "policies": {"home": home, "away": away}}
+    print(f"match      {args.team_size}v{args.team_size} {args.walker}, {args.time_limit:g} s, "
+          f"seed {args.seed}: home [{home}] vs away [{away}]")
     wrapper = RecordingWrapper(env, out.parent, prefix=f".{out.stem}", metadata=metadata)
+    bar = progress(total=int(round(args.time_limit / env.control_timestep)), unit="step",
+                   desc="recording")
     try:
-        path = play_episode(wrapper, policies, seed=args.seed)
+        path = play_episode(wrapper, policies, seed=args.seed, bar=bar)
     finally:
+        bar.close()
         wrapper.close()
     if path is None:
         raise SystemExit("episode ended before any step was played")
     path.replace(out)
-    print(out)
+    rec = load_recording(out)
+    home_goals, away_goals = int((rec.goal > 0).sum()), int((rec.goal < 0).sum())
+    print(f"final score  home {home_goals} - {away_goals} away   ({rec.n_steps - 1} steps, "
+          f"{rec.duration:.1f} s)")
+    print(f"recording    {out}")
 
 
 def _report(args: argparse.Namespace) -> None:
@@ -56,10 +68,14 @@ def _video(args: argparse.Namespace) -> None:
 
     require("imageio", "to write mp4 videos")
 
+    from football_env.gl import RenderingUnavailable
+
     rec = load_recording(args.recording)
     env = make_render_env(rec, render_width=args.width, render_height=args.height)
     try:
         print(write_video(rec, args.out, env=env, stride=args.stride))
+    except RenderingUnavailable as error:  # no GL here: one line, no traceback
+        raise SystemExit(f"no video: {error}") from None
     finally:
         env.close()
 
@@ -112,7 +128,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("--home-label", default="home",
                    help="team label the report groups episodes by")
     p.add_argument("--away-label", default="away", help="as --home-label, for away")
-    p.set_defaults(fn=_record)
+    p.set_defaults(fn=_record, parser=p)
 
     p = sub.add_parser("video", help="render a recording to mp4",
                        description="Replay a recording into an mp4 with score and clock "

@@ -157,10 +157,11 @@ class RecordingWrapper:
 
 
 def play_episode(env: RecordingWrapper, policies: Mapping[str, Any] | None = None,
-                 seed: int | None = None) -> Path | None:
+                 seed: int | None = None, bar: Any = None) -> Path | None:
     """Play one episode of a wrapped env; returns its file. ``policies`` maps every agent to
     a ``policy(observation) -> action`` with ``reset()`` (``football_env.policies``);
-    None plays uniform random actions (seeded by ``seed``)."""
+    None plays uniform random actions (seeded by ``seed``). ``bar`` (a progress bar,
+    ``baselines.common.progress``) is advanced by one per step."""
     from football_env.policies import RandomPolicy
 
     if policies is None:
@@ -174,5 +175,7 @@ def play_episode(env: RecordingWrapper, policies: Mapping[str, Any] | None = Non
     while env.agents:
         actions = {a: policies[a](obs[a]) for a in env.agents}
         obs, *_ = env.step(actions)
+        if bar is not None:
+            bar.update(1)
     env.finish()
     return env.paths[-1] if len(env.paths) > n_paths else None

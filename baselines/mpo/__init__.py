@@ -4,13 +4,28 @@ Reference: Liu et al., "From Motor Control to Team Play in Simulated Humanoid Fo
 appendix "Policy Optimization with MPO" and "Agent Architecture"; Abdolmaleki et al. (2018).
 """
 
-from baselines.mpo.actor import ActionScaler, Actor, ActorOutput
-from baselines.mpo.config import ENV_REWARD, MPOConfig, ObservationSpec, RewardChannel
-from baselines.mpo.learner import Learner
-from baselines.mpo.networks import CriticNetwork, ObservationEncoder, PolicyNetwork
-from baselines.mpo.priors import PriorPolicy
-from baselines.mpo.replay import SequenceAdder, SequenceReplay
-from baselines.mpo.train import Trainer, extract_rewards, updates_due
+from baselines.common.extras import lazy_exports
+
+# imported on first use: the submodules need torch (the train extra)
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "ActionScaler": "actor",
+    "Actor": "actor",
+    "ActorOutput": "actor",
+    "ENV_REWARD": "config",
+    "MPOConfig": "config",
+    "ObservationSpec": "config",
+    "RewardChannel": "config",
+    "Learner": "learner",
+    "CriticNetwork": "networks",
+    "ObservationEncoder": "networks",
+    "PolicyNetwork": "networks",
+    "PriorPolicy": "priors",
+    "SequenceAdder": "replay",
+    "SequenceReplay": "replay",
+    "Trainer": "train",
+    "extract_rewards": "train",
+    "updates_due": "train",
+})
 
 __all__ = [
     "ENV_REWARD",

@@ -1,6 +1,9 @@
 """``python -m baselines.mpo`` (see ``baselines.mpo.cli``)."""
 
-from baselines.mpo.cli import main
+from baselines.common.extras import exit_on_missing_extra
 
 if __name__ == "__main__":
-    main()
+    with exit_on_missing_extra("python -m baselines.mpo"):
+        from baselines.mpo.cli import main
+
+        main()

@@ -85,7 +85,7 @@ def distill(rollouts: list[Rollout], attrs: dict, cfg: NPMPConfig, out_dir: str 
     ``provenance`` (clips, configuration, command, code version) goes into the decoder's
     metadata unchanged.
     """
-    from tqdm import tqdm
+    from baselines.common.progress import progress
 
     torch.manual_seed(seed)
     out_dir = Path(out_dir)
@@ -115,7 +115,7 @@ def distill(rollouts: list[Rollout], attrs: dict, cfg: NPMPConfig, out_dir: str 
         with atomic_path(ckpt) as tmp:
             torch.save(state, tmp)
 
-    with tqdm(total=cfg.steps, initial=step, desc="distill", unit="step") as bar:
+    with progress(total=cfg.steps, initial=step, desc="distill", unit="step") as bar:
         while step < cfg.steps:
             batch = sampler.sample(cfg.batch_size)
             loss, stats = model.loss(batch["proprio"], batch["reference"], batch["action"],

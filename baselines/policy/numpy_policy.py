@@ -319,8 +319,10 @@ def load_policy(path: str | Path, seed: int | None = 0) -> NumpyPolicy:
     tensor for anything that does not match the metadata (missing / unexpected tensors, wrong
     shapes or dtypes, non-finite values, a forward pass that fails).
     """
-    from safetensors import SafetensorError, safe_open
+    from baselines.common.extras import require
 
+    safetensors = require("safetensors", "to load policy files")
+    SafetensorError, safe_open = safetensors.SafetensorError, safetensors.safe_open
     weights, json_path = policy_paths(path)
     where = str(weights)
     if not weights.exists():

@@ -202,15 +202,14 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
     except ModuleNotFoundError:
         print("videos not written: needs the video extra (pip install 'humanoid-football[video]')")
         return
-    import mujoco
-
     from baselines.stage1.video import write_videos
+    from football_env.gl import RenderingUnavailable
 
     try:
         paths = write_videos(snippets, held, cfg, model,
                              workdir / "npmp" / "decoder.safetensors", workdir)
-    except (mujoco.FatalError, RuntimeError) as error:  # no GL context on this machine
-        print(f"videos not written: {error} (headless: set MUJOCO_GL=osmesa or egl)")
+    except RenderingUnavailable as error:  # no GL context on this machine
+        print(f"videos not written: {error}")
         return
     for path in paths:
         print(f"video -> {path}")

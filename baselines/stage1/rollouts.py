@@ -139,8 +139,7 @@ def collect(snippets: list[Clip], cfg: Stage1Config, experts_dir: str | Path,
     label, and the new rollouts are appended to those already in ``out_path`` (seeds offset
     by the round, so every round visits new starts).
     """
-    from tqdm import tqdm
-
+    from baselines.common.progress import progress
     from baselines.stage1.evaluate import npmp_tracking_policy
     from baselines.stage1.experts import load_expert, make_env
 
@@ -152,7 +151,7 @@ def collect(snippets: list[Clip], cfg: Stage1Config, experts_dir: str | Path,
     rng = np.random.default_rng(cfg.seed if rounds == 0 else [cfg.seed, rounds])
     rollouts: list[Rollout] = []
     env = None
-    for i, snippet in enumerate(tqdm(snippets, desc="rollouts", unit="expert")):
+    for i, snippet in enumerate(progress(snippets, desc="rollouts", unit="expert")):
         env = make_env(snippet, cfg)
         model = load_expert(experts_dir, snippet.name)
         driver = (None if npmp is None

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from baselines.analysis.video import write_frames
+from football_env.gl import open_renderer
 
 #: Frame size and camera of the videos (software rendering on the CPU is fast at this size).
 WIDTH, HEIGHT, DISTANCE, ELEVATION = 320, 240, 3.5, -15.0
@@ -24,7 +25,7 @@ WIDTH, HEIGHT, DISTANCE, ELEVATION = 320, 240, 3.5, -15.0
 def _frames(env, step: Callable[[], bool], max_steps: int) -> Iterator[np.ndarray]:
     """Frames of ``env.scene`` before each ``step()`` call, until it returns False."""
     scene, root = env.scene, env.kin.root_body
-    renderer = mujoco.Renderer(scene.model, HEIGHT, WIDTH)
+    renderer = open_renderer(scene.model, HEIGHT, WIDTH)  # RenderingUnavailable without GL
     camera = mujoco.MjvCamera()
     camera.type, camera.distance = mujoco.mjtCamera.mjCAMERA_FREE, DISTANCE
     camera.azimuth, camera.elevation = 90.0, ELEVATION

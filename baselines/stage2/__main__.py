@@ -1,3 +1,8 @@
-from baselines.stage2.cli import main
+"""``python -m baselines.stage2`` (see ``baselines.stage2.cli``)."""
 
-main()
+from baselines.common.extras import exit_on_missing_extra
+
+with exit_on_missing_extra("python -m baselines.stage2"):
+    from baselines.stage2.cli import main
+
+    main()

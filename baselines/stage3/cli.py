@@ -125,11 +125,11 @@ def recorded_commands(workdir: str | Path) -> list[str]:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     from baselines.common.extras import require
 
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(argv)  # --help works without torch
     require("torch", "to train Stage 3")
     from baselines.stage3.train import Stage3Run
 
-    argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser().parse_args(argv)
     config = config_from_args(args)
     run = Stage3Run(config, args.workdir, resume=args.resume, backend=args.backend,
                     num_workers=args.workers, ray_address=args.ray_address,
