@@ -139,8 +139,9 @@ class ObservationBuilder:
         self.keys = self.proprio_keys + (BALL_KEYS if "ball_ego_position" in index[0] else ())
         if include_arena:
             self.keys += ARENA_KEYS
-        if include_others:
-            self.keys += PLAYER_KEYS
+        if include_others:  # a kind with no players (teammates in 1 v 1) has no key at all:
+            # zero-size spaces break reshapes downstream (SB3's obs_to_tensor, SuperSuit)
+            self.keys += tuple(k for k in PLAYER_KEYS if self._others_idx[k].shape[1])
         self.prev_action = np.zeros((n, scene.num_actuators))
         self._arena_dims = [(k, 3 if k.endswith("_mid") else 2) for k in ARENA_KEYS]
         self._flat_points = np.array([dim == 2 for _, dim in self._arena_dims])

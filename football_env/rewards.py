@@ -104,7 +104,10 @@ def home_share(grid_x: np.ndarray, grid_y: np.ndarray, x: np.ndarray, y: np.ndar
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("...d,...d->...", a, b)
+    """Dot products over the last axis, summed in the same order for any batch size (an
+    elementwise product, then a sequential 3-term sum), so that a vector env's M matches get
+    the bits of M single envs; ``np.einsum`` picks its inner loop by size and did not."""
+    return np.add.reduce(a * b, axis=-1)
 
 
 class RewardChannels:

@@ -1,17 +1,28 @@
 """Shared test configuration: headless rendering, memory returned after each module.
 
+Rendering uses the package's own GL backend choice (``football_env.gl.choose_backend``,
+made when ``football_env`` is imported here, before mujoco): a test that renders takes the
+``offscreen`` fixture and is skipped, with the reason, where no backend can make a frame.
 The development mocap clips are reached through ``$HUMANOID_FOOTBALL_MOCAP`` only
 (``tests/stage1/conftest.py``); tests that need them skip without it."""
 
 import ctypes
 import gc
-import os
 import sys
 
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
-os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+import football_env  # noqa: F401 - chooses the GL backend before any test imports mujoco
+from football_env.gl import rendering_problem
+
+
+@pytest.fixture(scope="session")
+def offscreen() -> None:
+    """Skips the test where no offscreen OpenGL frame can be rendered (the reason says why
+    and how to fix it: ``football_env.gl``)."""
+    problem = rendering_problem()
+    if problem is not None:
+        pytest.skip(f"no offscreen rendering here: {problem}")
 
 
 @pytest.fixture(autouse=True, scope="module")

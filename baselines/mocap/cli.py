@@ -20,7 +20,7 @@ from baselines.mocap.download import (
     convert_clips,
     download_clips,
 )
-from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir
+from baselines.mocap.paths import MOCAP_ENV, SHIPPED_CLIPS, default_mocap_dir
 
 
 def _download(args: argparse.Namespace) -> None:
@@ -29,7 +29,12 @@ def _download(args: argparse.Namespace) -> None:
         raise SystemExit("name clips with --clips 02_01 10_01 ... or --list "
                          + " / ".join(CLIP_LISTS))
     out = args.out or default_mocap_dir()
-    paths = download_clips(clips, out, base_url=args.base_url, timeout=args.timeout)
+    try:
+        paths = download_clips(clips, out, base_url=args.base_url, timeout=args.timeout)
+    except (ConnectionError, FileNotFoundError, ValueError) as error:  # offline, bad name
+        shipped = " ".join(SHIPPED_CLIPS)
+        raise SystemExit(f"mocap download: {error} (--tiny needs only {shipped}, which the "
+                         "package ships: no download needed)") from None
     print(f"{len(paths)} clips verified in {out}")
     if args.convert:
         target = Path(out) / f"converted-{args.walker_version}.npz"

@@ -24,6 +24,7 @@ import numpy as np
 
 from baselines.common.files import atomic_path, remove_stale_temporaries
 from baselines.mocap.asf_amc import parse_amc, parse_asf
+from baselines.mocap.paths import SHIPPED_CLIPS
 
 #: Where the CMU database serves ``subjects/SS/SS_NN.amc`` and ``subjects/SS/SS.asf``.
 CMU_BASE_URL = "http://mocap.cs.cmu.edu/subjects"
@@ -47,9 +48,11 @@ FOOTBALL_CLIPS: dict[str, str] = {
     "140_01": "getting up from ground", "140_02": "getting up from ground",
     "140_03": "getting up from ground", "140_04": "getting up from ground",
 }
-#: Named clip lists of ``--list``; ``dev``: the clips the project's tests and ``--tiny`` use.
+#: Named clip lists of ``--list``; ``dev``: the clips the project's tests use; ``tiny``: the two
+#: ``--tiny`` trains on (the package ships them, ``baselines.mocap.paths.SHIPPED_CLIPS``).
 CLIP_LISTS: dict[str, tuple[str, ...]] = {
     "football": tuple(FOOTBALL_CLIPS),
+    "tiny": SHIPPED_CLIPS,
     "dev": ("02_01", "02_02", "02_03", "10_01", "10_02", "10_03", "10_05", "10_06", "11_01",
             "35_01", "140_03"),
 }

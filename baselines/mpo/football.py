@@ -30,7 +30,9 @@ _CONTEXT_PREFIXES = ("ball_", "team_goal_", "opponent_goal_", "field_")
 def football_observation_spec(space: gym.spaces.Dict) -> ObservationSpec:
     """Roles of the football env's observation keys: proprio, context, teammates, opponents."""
     keys = tuple(space.spaces)
-    if "teammates" not in keys or "opponents" not in keys:
+    # 1 v 1 spaces have no ``teammates`` key (no rows); the role stays named, so 1 v 1 and
+    # larger teams build the same networks (``ObservationEncoder``: an absent key, no players)
+    if "opponents" not in keys:
         raise KeyError(f"not a football observation space (keys {keys})")
     context = tuple(k for k in keys if k.startswith(_CONTEXT_PREFIXES))
     proprio = tuple(k for k in keys if k not in context and k not in ("teammates", "opponents"))

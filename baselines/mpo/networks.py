@@ -121,12 +121,15 @@ class ObservationEncoder(nn.Module):
             return
         if not spec.proprio and not spec.context and not spec.uses_players:
             spec = ObservationSpec(proprio=tuple(sorted(space.spaces)))
-        missing = [k for k in (*spec.proprio, *spec.context, spec.teammates, spec.opponents)
-                   if k is not None and k not in space.spaces]
-        if missing:
-            raise KeyError(f"observation keys {missing} not in {list(space.spaces)}")
+        players = [k for k in (spec.teammates, spec.opponents) if k is not None]
+        present = [k for k in players if k in space.spaces]
+        missing = [k for k in (*spec.proprio, *spec.context) if k not in space.spaces]
+        if missing or (players and not present):
+            raise KeyError(f"observation keys {missing or players} not in {list(space.spaces)}")
         self.spec = spec
         self.shapes = {k: tuple(s.shape) for k, s in space.spaces.items()}
+        for key in players:  # a player key the space lacks has no rows (teammates in 1 v 1)
+            self.shapes.setdefault(key, (0, self.shapes[present[0]][-1]))
         sizes = config.encoder_sizes
         self.proprio = mlp(sum(_flat_dim(space[k]) for k in spec.proprio), sizes) \
             if spec.proprio else None
@@ -140,8 +143,8 @@ class ObservationEncoder(nn.Module):
         if spec.uses_players:
             self.attention = PlayerAttention(
                 query_dim=base,
-                teammate_dim=space[spec.teammates].shape[-1] if spec.teammates else None,
-                opponent_dim=space[spec.opponents].shape[-1] if spec.opponents else None,
+                teammate_dim=self.shapes[spec.teammates][-1] if spec.teammates else None,
+                opponent_dim=self.shapes[spec.opponents][-1] if spec.opponents else None,
                 player_sizes=config.player_encoder_sizes,
                 num_heads=config.attention_heads,
                 head_dim=config.attention_dim,
@@ -162,8 +165,8 @@ class ObservationEncoder(nn.Module):
         base = torch.cat(parts, dim=-1)
         if self.attention is None:
             return base
-        tm = obs[self.spec.teammates] if self.spec.teammates else None
-        op = obs[self.spec.opponents] if self.spec.opponents else None
+        tm = obs.get(self.spec.teammates) if self.spec.teammates else None  # absent: no rows
+        op = obs.get(self.spec.opponents) if self.spec.opponents else None
         return torch.cat([base, self.attention(base, tm, op)], dim=-1)
 
 

@@ -205,15 +205,19 @@ class NumpyPolicy:
             if not isinstance(observation, Mapping):
                 raise TypeError(f"{self.name}: expects a dict observation with keys "
                                 f"{list(self.observation_keys)}")
-            missing = [k for k in self.observation_keys if k not in observation]
+            spec = self.arch["observation_spec"]
+            players = {spec["teammates"], spec["opponents"]} - {None}
+            # a player key with no rows may be absent (football has no ``teammates`` in 1 v 1)
+            missing = [k for k in self.observation_keys if k not in observation
+                       and not (k in players and self.shapes[k][0] == 0)]
             if missing:
                 raise KeyError(f"{self.name}: observation lacks keys {missing}")
             first = self.observation_keys[0]
             batched = np.ndim(observation[first]) > len(self.shapes[first])
             out = {}
-            spec = self.arch["observation_spec"]
-            players = {spec["teammates"], spec["opponents"]} - {None}
             for k in self.observation_keys:
+                if k not in observation:
+                    continue
                 v = np.asarray(observation[k], np.float32)
                 out[k] = v if batched else v[None]
                 # The player attention is order- and count-invariant: any number of players.
@@ -259,7 +263,7 @@ class NumpyPolicy:
         n_player = len(arch["player_encoder_sizes"])
         players = []
         for role, module in (("teammates", "teammate_encoder"), ("opponents", "opponent_encoder")):
-            if spec[role] is not None:
+            if spec[role] is not None and spec[role] in obs:  # absent: no rows
                 players.append(net.mlp(f"{pre}.{module}", n_player, obs[spec[role]]))
         p = np.concatenate(players, axis=-2)  # [B, n, E]
         i, j = np.triu_indices(p.shape[-2])  # Pairs with replacement, torch.triu_indices order.

@@ -25,7 +25,12 @@ from pathlib import Path
 from baselines.common.extras import require
 from baselines.common.files import remove_stale_temporaries, write_json
 from baselines.common.provenance import code_version, command_line
-from baselines.mocap.paths import MOCAP_ENV, default_mocap_dir, require_mocap_dir
+from baselines.mocap.paths import (
+    MOCAP_ENV,
+    default_mocap_dir,
+    require_mocap_dir,
+    shipped_mocap_dir,
+)
 from baselines.stage1.config import PRESETS, Stage1Config
 
 
@@ -71,9 +76,12 @@ def cmd_convert(args, cfg: Stage1Config, workdir: Path) -> None:
         clips += load_hdf5_clips(args.hdf5, kin.joint_names, dt=cfg.control_timestep)
     else:
         try:
-            folder = require_mocap_dir(args.mocap)
+            folder = require_mocap_dir(args.mocap, cfg.data.clips)
         except FileNotFoundError as error:
             raise SystemExit(str(error)) from None
+        if folder == shipped_mocap_dir():
+            print(f"mocap: the {len(cfg.data.clips)} CMU clips shipped with the package "
+                  f"({folder}; mocap.cs.cmu.edu, credits in its README.md)")
         for asf, amc in find_amc_files(folder, list(cfg.data.clips) or None):
             clips.append(load_amc_clip(asf, amc, kin))
     snippets = [s for c in clips

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+from baselines.mocap.paths import SHIPPED_CLIPS
 from baselines.npmp.config import NPMPConfig
 
 
@@ -86,7 +87,7 @@ def paper() -> Stage1Config:
 def tiny() -> Stage1Config:
     """Minutes on 2 CPUs: two short clips, a few thousand PPO steps, small networks."""
     return Stage1Config(
-        data=DataConfig(min_seconds=1.0, max_seconds=3.0, clips=("02_01", "02_03")),
+        data=DataConfig(min_seconds=1.0, max_seconds=3.0, clips=SHIPPED_CLIPS),
         track=TrackConfig(timesteps=2048, n_steps=512, batch_size=128, n_epochs=2,
                           learning_rate=3e-4, net_arch=(64, 64), checkpoint_every=1024,
                           eval_episodes=2),

@@ -86,7 +86,7 @@ def test_whole_report_runs_on_a_real_match(match_file, chase_file, tmp_path) -> 
     assert "| Basic | Upright | proportion |" in text
 
 
-def test_replay_renders_the_recorded_frames(tmp_path) -> None:
+def test_replay_renders_the_recorded_frames(tmp_path, offscreen) -> None:
     env = football_env.parallel_env(time_limit=0.03, render_mode="rgb_array", render_width=48,
                                     render_height=32)
     wrapper = RecordingWrapper(env, tmp_path)
@@ -122,7 +122,7 @@ def test_play_episode_writes_one_file(tmp_path) -> None:
     assert load_recording(path).n_steps == 11
 
 
-def test_video_command_rebuilds_the_recorded_walker(tmp_path) -> None:
+def test_video_command_rebuilds_the_recorded_walker(tmp_path, offscreen) -> None:
     rec_path, video = tmp_path / "box.npz", tmp_path / "box.mp4"
     main(["record", "--out", str(rec_path), "--time-limit", "0.03", "--walker", "boxhead",
           "--home", "chaser", "--away", "chaser"])

@@ -14,13 +14,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("ray.rllib", reason="RLlib not installed: pip install "
-                    "'humanoid-football[rllib]' to run its integration test")
-import ray  # noqa: E402
-from ray.rllib.algorithms.ppo import PPOConfig  # noqa: E402
-from ray.rllib.connectors.env_to_module import FlattenObservations  # noqa: E402
-from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv  # noqa: E402
-from ray.tune.registry import register_env  # noqa: E402
+try:  # ray without RLlib's own dependencies (the ray extra alone) fails inside ray.tune
+    import ray
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.connectors.env_to_module import FlattenObservations
+    from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
+    from ray.tune.registry import register_env
+except ImportError as error:
+    pytest.skip(f"RLlib not usable here ({error}): pip install 'humanoid-football[rllib]' "
+                "to run its integration test", allow_module_level=True)
 
 import football_env  # noqa: E402
 

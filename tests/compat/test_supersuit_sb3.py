@@ -58,3 +58,26 @@ def test_concatenated_copies_play_different_kick_offs():
     first, second = observations[:4], observations[4:]
     assert not np.array_equal(first, second), "both copies of the match kicked off identically"
     env.close()
+
+
+def test_seeding_through_the_concatenated_vector_env_reproduces_the_kick_offs():
+    """README's advice: SuperSuit's SB3 wrapper cannot seed (``reset(seed=...)`` raises
+    ``'ConcatVecEnv' object has no attribute 'seed'``); ``env.venv.reset(seed=...)`` once
+    seeds every copy, and the unseeded resets SB3 makes (``learn``) continue from it."""
+
+    def make():
+        env = football_env.parallel_env(walker="boxhead", team_size=1, time_limit=0.3,
+                                        flatten_observations=True)
+        env = ss.pettingzoo_env_to_vec_env_v1(env)
+        return ss.concat_vec_envs_v1(env, NUM_MATCHES, num_cpus=0,
+                                     base_class="stable_baselines3")
+
+    runs = []
+    for seed in (3, 3, 4):
+        env = make()
+        first, _ = env.venv.reset(seed=seed)
+        runs.append((first, env.reset()))  # SB3's own, unseeded, reset: the next episodes
+        env.close()
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    assert not np.array_equal(runs[0][0], runs[2][0])

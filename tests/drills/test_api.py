@@ -158,7 +158,7 @@ def test_prior_keys_of_a_non_drill_raise():
         drills.prior_observation_keys(gym.make("CartPole-v1"))
 
 
-def test_rgb_render_shows_the_target():
+def test_rgb_render_shows_the_target(offscreen):
     env = drills.FollowEnv(render_mode="rgb_array", render_width=320, render_height=240)
     try:
         env.reset(seed=0)

@@ -66,8 +66,29 @@ def test_other_team_sizes(team_size):
     obs, _ = env.reset(seed=0)
     assert len(env.agents) == 2 * team_size
     assert obs["home_0"]["opponents"].shape == (team_size, 27)
-    assert obs["home_0"]["teammates"].shape == (team_size - 1, 27)
+    if team_size > 1:
+        assert obs["home_0"]["teammates"].shape == (team_size - 1, 27)
+    else:  # no rows, no key: zero-size spaces break reshapes downstream
+        assert "teammates" not in obs["home_0"]
+        assert "teammates" not in env.observation_space("home_0").spaces
     env.step({a: env.action_space(a).sample() for a in env.agents})
+
+
+@pytest.mark.parametrize("walker", ["boxhead", "humanoid"])
+def test_one_v_one_spaces_have_no_zero_size_key_and_reshape_as_sb3_does(walker):
+    """SB3's ``obs_to_tensor`` (its time-limit bootstrap on ``terminal_observation``)
+    reshapes every key to ``(-1, *shape)``, which a zero-size key cannot do."""
+    env = football_env.parallel_env(team_size=1, walker=walker, time_limit=0.3)
+    obs, _ = env.reset(seed=0)
+    space = env.observation_space("home_0")
+    for key, box in space.spaces.items():
+        assert int(np.prod(box.shape)) > 0, key
+        assert obs["home_0"][key].reshape((-1, *box.shape)).shape == (1, *box.shape), key
+    assert space.contains(obs["home_0"])
+    flat = football_env.parallel_env(team_size=1, walker=walker, flatten_observations=True)
+    flat_obs, _ = flat.reset(seed=0)
+    np.testing.assert_array_equal(  # the flat layout is the Dict keys in order, unchanged
+        flat_obs["home_0"], np.concatenate([obs["home_0"][k].ravel() for k in space.spaces]))
 
 
 def test_team_size_validated():

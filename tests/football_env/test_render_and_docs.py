@@ -11,7 +11,7 @@ from football_env.__main__ import main
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "observations.md"
 
 
-def test_rgb_array_frames_are_real_and_follow_the_state():
+def test_rgb_array_frames_are_real_and_follow_the_state(offscreen):
     env = football_env.parallel_env(render_mode="rgb_array", render_width=320, render_height=180)
     try:
         env.reset(seed=0)
@@ -45,7 +45,7 @@ def test_every_observation_and_match_state_key_is_documented():
         assert f"`{key}`" in text, key
 
 
-def test_match_command_plays_and_reports(tmp_path, capsys):
+def test_match_command_plays_and_reports(tmp_path, capsys, offscreen):
     video = tmp_path / "match.mp4"
     summary = main(["--time-limit", "0.6", "--video", str(video), "--width", "96",
                     "--height", "64", "--video-every", "4"])
@@ -101,7 +101,7 @@ def test_human_mode_opens_and_closes_the_viewer_under_a_virtual_display():
     assert "viewer True" in out.stdout
 
 
-def test_software_rasterisers_are_detected_and_get_the_small_default_frame():
+def test_software_rasterisers_are_detected_and_get_the_small_default_frame(offscreen):
     from football_env.render import SOFTWARE_SIZE, is_software
 
     assert is_software("egl", "llvmpipe (LLVM 15.0.6, 256 bits)")  # Mesa on the CPU via EGL

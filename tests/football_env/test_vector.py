@@ -222,3 +222,23 @@ def test_mujoco_steps_release_the_gil():
     finally:
         sys.setswitchinterval(interval)
     assert ran_during_loop
+
+
+def test_many_matches_get_the_single_env_bits_of_every_reward_channel():
+    """Eight 1v1 matches in one vector env: NumPy picks other inner loops for larger batches
+    (``np.einsum`` did, by up to 1e-15 in ``reward_velocity_ball_to_goal``); every channel
+    must still equal the single envs' bit for bit."""
+    kwargs = {"walker": "boxhead", "team_size": 1, "time_limit": 0.6, "spawner": rolling_ball}
+    vector = gym.make_vec("HumanoidFootball-v0", num_envs=8,
+                          vectorization_mode="vector_entry_point", num_threads=2, **kwargs)
+    reference = gym.vector.SyncVectorEnv(
+        [lambda: gym.make("HumanoidFootball-v0", **kwargs) for _ in range(8)])
+    run_both(vector, reference, steps=25)
+    vector.close()
+
+
+def rolling_ball(game, rng):
+    """Uniform kick-off with the ball already rolling (a moving ball from the first step)."""
+    uniform_spawn(game, rng)
+    x, y = rng.uniform(-3.0, 3.0, 2)
+    game.scene.place_ball((x, y, 0.2), (*rng.uniform(-6.0, 6.0, 2), 0.0))

@@ -11,6 +11,7 @@ import pytest
 import drills  # noqa: F401  (registers the drill ids)
 from baselines.stage1.cli import main
 from baselines.stage1.rollouts import read_rollouts
+from football_env.gl import rendering_problem
 from wrappers import NPMPDecoder, NPMPLatentAction
 
 
@@ -47,9 +48,12 @@ def test_tiny_pipeline(mocap_dir, tmp_path, capsys):
     assert provenance["dagger_rounds"] == 1 and meta["steps"] == 160
     assert provenance["command"].startswith("python -m baselines.stage1")
     assert provenance["code_version"]
-    for video in ("decoder_tracking.mp4", "random_latents.mp4"):
-        data = (work / video).read_bytes()
-        assert data[4:8] == b"ftyp" and len(data) > 1000, video
+    if rendering_problem() is None:
+        for video in ("decoder_tracking.mp4", "random_latents.mp4"):
+            data = (work / video).read_bytes()
+            assert data[4:8] == b"ftyp" and len(data) > 1000, video
+    else:  # no offscreen GL here: the run still finishes and says why there is no video
+        assert "videos not written: " in out
     evaluation = json.loads((work / "evaluation.json").read_text())
     assert {r["split"] for r in evaluation["tracking"]} == {"train", "held-out"}
     for row in evaluation["tracking"]:
