@@ -73,7 +73,10 @@ def offscreen_problem() -> str | None:
             return f"MUJOCO_GL={gl} but lib{library} is not installed: {INSTALL_HINT}"
         return None
     if not has_display():
-        return f"no display and no offscreen OpenGL library (OSMesa or EGL): {INSTALL_HINT}"
+        if gl is None:
+            return f"no display and no offscreen OpenGL library (OSMesa or EGL): {INSTALL_HINT}"
+        return (f"MUJOCO_GL={gl} needs a display (DISPLAY is not set): headless, set "
+                f"MUJOCO_GL=egl or osmesa ({INSTALL_HINT})")
     return None
 
 
