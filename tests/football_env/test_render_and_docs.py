@@ -60,8 +60,15 @@ def test_match_command_plays_and_reports(tmp_path, capsys, offscreen):
 def test_match_command_says_random_humanoids_collapse(capsys):
     main(["--walker", "humanoid", "--time-limit", "0.3", "--video", ""])
     assert "humanoids acting at random collapse" in capsys.readouterr().out
-    with pytest.raises(ValueError, match="BoxHead bot"):
-        main(["--walker", "humanoid", "--home", "chaser", "--time-limit", "0.3", "--video", ""])
+    for bad, reason in ((["--walker", "humanoid", "--home", "chaser"], "BoxHead bot"),
+                        (["--home", "foo"], "unknown policy 'foo'"),
+                        (["--team-size", "0"], "team_size must be an integer in [1, 11]")):
+        with pytest.raises(SystemExit) as exit_:  # a usage error: one line, no traceback
+            main([*bad, "--time-limit", "0.3", "--video", ""])
+        assert exit_.value.code == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("python -m football_env: error: ")
+        assert reason in lines[0]
 
 
 def test_scoreboard_overlay_and_whole_pitch_framing():
