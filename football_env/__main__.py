@@ -17,6 +17,7 @@ import time
 from typing import Any
 
 import football_env
+from baselines.common.extras import install_hint
 from baselines.common.progress import say
 from football_env import constants
 from football_env.cli import DefaultsHelpFormatter, match_policies, usage_error
@@ -64,8 +65,7 @@ def _video_writer(path: str, fps: float):
 
         return imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=2)
     except (ImportError, ValueError, RuntimeError) as error:  # no imageio / ffmpeg
-        print(f"no video: {error} (install the video extra: "
-              'pip install "humanoid-football[video]")')
+        print(f"no video: {error}; install the video extra: {install_hint('video')}")
         return None
 
 

@@ -208,7 +208,9 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
     try:
         import imageio  # noqa: F401  (the optional "video" extra)
     except ModuleNotFoundError:
-        print("videos not written: needs the video extra (pip install 'humanoid-football[video]')")
+        from baselines.common.extras import install_hint
+
+        print(f"videos not written: needs the video extra ({install_hint('video')})")
         return
     from baselines.stage1.video import write_videos
     from football_env.gl import RenderingUnavailable

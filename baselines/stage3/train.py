@@ -47,8 +47,9 @@ from typing import Any
 import numpy as np
 import torch
 
+from baselines.common.extras import install_hint
 from baselines.common.files import atomic_path, remove_stale_temporaries, write_json
-from baselines.common.progress import progress
+from baselines.common.progress import progress, say
 from baselines.league.agent import LeagueAgent, PolicyPrior, load_policy_snapshot
 from baselines.league.elo import EloTable, top_k
 from baselines.league.evaluators import available_evaluators, is_snapshot
@@ -600,8 +601,8 @@ class Stage3Run:
 
         if plots and importlib.util.find_spec("matplotlib") is None:
             if not getattr(self, "_warned_plots", False):
-                print('stage3: no PNG plots without matplotlib (pip install '
-                      '"humanoid-football[analysis]"); the CSV tables are written', flush=True)
+                say(f"stage3: no PNG plots without matplotlib ({install_hint('analysis')}); "
+                    "the CSV tables are written")
                 self._warned_plots = True
             plots = False
         for name in ("elo", "fitness", "evolution", "metrics"):
