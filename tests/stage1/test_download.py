@@ -155,11 +155,45 @@ def test_urls_and_lists():
 
 
 def test_no_clips_says_how_to_get_them(tmp_path, monkeypatch):
+    """A folder the user named (here ``$HUMANOID_FOOTBALL_MOCAP``) is used as it is: without
+    the clips the run stops, naming the clips it needs."""
     from baselines.stage1.cli import main
 
     monkeypatch.setenv(MOCAP_ENV, str(tmp_path / "empty"))
-    with pytest.raises(SystemExit, match="python -m baselines.mocap download --list football"):
+    with pytest.raises(SystemExit, match="python -m baselines.mocap download --clips 02_01 "
+                                         "02_03 --out"):
         main(["convert", "--workdir", str(tmp_path / "run"), "--tiny"])
+    with pytest.raises(FileNotFoundError, match="download --list football"):
+        require_mocap_dir()
+
+
+def test_tiny_runs_on_the_shipped_clips_without_a_mocap_folder(tmp_path, monkeypatch, capsys):
+    from baselines.mocap import paths
+    from baselines.stage1.cli import main
+
+    monkeypatch.delenv(MOCAP_ENV, raising=False)
+    monkeypatch.setattr(paths, "user_mocap_dir", lambda: tmp_path / "nothing downloaded")
+    shipped = paths.shipped_mocap_dir()
+    assert require_mocap_dir(clips=paths.SHIPPED_CLIPS) == shipped
+    assert CLIP_LISTS["tiny"] == paths.SHIPPED_CLIPS
+    assert "mocap.cs.cmu.edu" in (shipped / "README.md").read_text()
+    with pytest.raises(FileNotFoundError, match="--clips 10_01"):  # not shipped: download it
+        require_mocap_dir(clips=("10_01",))
+    main(["convert", "--workdir", str(tmp_path / "run"), "--tiny"])
+    out = capsys.readouterr().out
+    assert "the 2 CMU clips shipped with the package" in out
+    assert "2 snippets from 2 clips" in out
+
+
+def test_download_offline_is_one_line(tmp_path):
+    from baselines.mocap.cli import main
+
+    with pytest.raises(SystemExit) as exit_:  # port 9 (discard): refused at once, offline
+        main(["download", "--list", "tiny", "--out", str(tmp_path), "--timeout", "5",
+              "--base-url", "http://127.0.0.1:9/subjects"])
+    message = str(exit_.value.code)
+    assert message.startswith("mocap download: could not download http://127.0.0.1:9/")
+    assert "\n" not in message and "--tiny needs only 02_01 02_03" in message
 
 
 @pytest.mark.parametrize("parser", ["stage1", "mocap download"])
