@@ -73,6 +73,7 @@ def test_progress_in_a_log_prints_whole_lines_and_messages_stay_apart(capsys, mo
     bar = progress(total=500, desc="playing", unit="step", file=log)
     for step in range(500):
         bar.update(1)
+        bar.set_postfix(loss=f"{1 / (step + 1):.3f}")  # redraws at every call in tqdm
         if step == 250:
             say("goal       7.5 s  home (home_0)  1-0")
     bar.close()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Iterable
 from typing import Any, TextIO
 
@@ -20,18 +21,32 @@ LOG_REFRESH_SECONDS = 5.0
 
 
 class LineWriter:
-    """A file wrapper for bars in logs: each redraw (``\\r...``) becomes one line; the
-    blank redraws tqdm uses to clear a bar, and its cursor moves (stacked bars), are
-    dropped."""
+    """A file wrapper for bars in logs: each redraw (``\\r...``) becomes one line, at most one
+    every ``interval`` seconds (``set_postfix`` redraws at every call, whatever tqdm's
+    ``mininterval``); the last redraw before the bar's closing newline is always kept. The
+    blank redraws tqdm uses to clear a bar, and its cursor moves (stacked bars), are dropped."""
 
-    def __init__(self, stream: TextIO):
+    def __init__(self, stream: TextIO, interval: float = LOG_REFRESH_SECONDS):
         self.stream = stream
+        self.interval = interval
+        self._last: float | None = None
+        self._pending: str | None = None
 
     def write(self, text: str) -> int:
         line = text.replace("\r", "").replace("\x1b[A", "").strip()
+        now = time.monotonic()
         if line:
-            self.stream.write(line + "\n")
+            if self._last is None or now - self._last >= self.interval:
+                self._emit(line, now)
+            else:
+                self._pending = line
+        elif "\n" in text and self._pending is not None:  # the bar closes: its final state
+            self._emit(self._pending, now)
         return len(text)
+
+    def _emit(self, line: str, now: float) -> None:
+        self.stream.write(line + "\n")
+        self._last, self._pending = now, None
 
     def flush(self) -> None:
         self.stream.flush()

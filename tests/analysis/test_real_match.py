@@ -1,11 +1,8 @@
 """A real recorded match (random players) through recording, replay and the whole report."""
 
-import os
-
 import numpy as np
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
 football_env = pytest.importorskip("football_env")
 if not hasattr(football_env, "parallel_env"):
     pytest.skip("football_env.parallel_env not available yet", allow_module_level=True)
