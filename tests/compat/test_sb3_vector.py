@@ -61,3 +61,16 @@ def test_other_autoreset_modes_are_refused():
     with pytest.raises(ValueError, match="SAME_STEP"):
         SB3VecEnv(envs)
     envs.close()
+
+
+def test_one_v_one_dict_observations_pass_sb3s_time_limit_bootstrap():
+    """SB3 turns ``terminal_observation`` into tensors with ``obs_to_tensor`` (each key
+    reshaped to ``(-1, *shape)``) to bootstrap at the time limit: a zero-size 1 v 1
+    ``teammates`` key failed there (``cannot reshape array of size 0``)."""
+    env = gym.make("HumanoidFootball-v0", walker="boxhead", team_size=1, time_limit=0.3)
+    model = PPO("MultiInputPolicy", env, n_steps=16, batch_size=16, device="cpu")
+    obs, _ = env.reset(seed=0)
+    tensors, vectorized = model.policy.obs_to_tensor(obs)
+    assert not vectorized and all(t.shape[0] == 1 for t in tensors.values())
+    model.learn(total_timesteps=32)  # crosses the 10-step time limit: the bootstrap runs
+    env.close()
