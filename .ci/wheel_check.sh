@@ -20,7 +20,7 @@ tar -C "$repo" --exclude=./.git --exclude=./build --exclude=./runs -cf - . | tar
 cp -r "$repo/tests" "$work/tests"  # the tests only, not the packages
 cd "$work"
 unset PYTHONPATH
-export MUJOCO_GL="${MUJOCO_GL:-osmesa}" PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-osmesa}"
+# MUJOCO_GL as the caller has it (unset: the package's own choice, OSMesa else EGL)
 "$work/venv/bin/python" - "$repo" <<'PY'
 import sys
 from pathlib import Path
