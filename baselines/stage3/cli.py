@@ -138,11 +138,11 @@ def recorded_commands(workdir: str | Path) -> list[str]:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     from baselines.common.extras import require
 
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(argv)  # --help works without torch
     require("torch", "to train Stage 3")
     from baselines.stage3.train import Stage3Run
 
-    argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser().parse_args(argv)
     config = config_from_args(args)
     reason = None if args.resume else config.missing_priors()
     if reason:
