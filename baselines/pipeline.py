@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    from baselines.common.extras import exit_on_missing_extra
+    from baselines.common.commands import one_line_errors
 
-    with exit_on_missing_extra("python -m baselines.pipeline"):
+    with one_line_errors("python -m baselines.pipeline"):
         main()

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import football_env
 from baselines.analysis.recorder import RecordingWrapper, play_episode
-from baselines.common.extras import exit_on_missing_extra
+from baselines.common.commands import one_line_errors
 
-with exit_on_missing_extra("examples/analysis_report.py"):  # the analysis extra
+with one_line_errors("examples/analysis_report.py"):  # the analysis extra
     from baselines.analysis.report import write_report
 
 

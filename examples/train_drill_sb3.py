@@ -31,12 +31,12 @@ import gymnasium as gym
 import numpy as np
 
 import drills
-from baselines.common.extras import exit_on_missing_extra
+from baselines.common.commands import one_line_errors
 from baselines.common.files import atomic_path
 from baselines.common.progress import progress
 from football_env.rewards import channels_in
 
-with exit_on_missing_extra("examples/train_drill_sb3.py"):  # SB3 and torch: the train extra
+with one_line_errors("examples/train_drill_sb3.py"):  # SB3 and torch: the train extra
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecEnv, VecMonitor

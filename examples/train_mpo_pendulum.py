@@ -4,9 +4,9 @@
     python examples/train_mpo_pendulum.py --smoke
 """
 
-from baselines.common.extras import exit_on_missing_extra
+from baselines.common.commands import one_line_errors
 from baselines.mpo.cli import main
 
 if __name__ == "__main__":
-    with exit_on_missing_extra("examples/train_mpo_pendulum.py"):  # torch: the train extra
+    with one_line_errors("examples/train_mpo_pendulum.py"):  # torch: the train extra
         main(default_env="Pendulum-v1")

@@ -204,7 +204,7 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    from baselines.common.extras import exit_on_missing_extra
+    from baselines.common.commands import one_line_errors
 
-    with exit_on_missing_extra("python -m football_env"):
+    with one_line_errors("python -m football_env"):
         main()

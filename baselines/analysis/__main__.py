@@ -1,8 +1,8 @@
 """``python -m baselines.analysis`` (see ``baselines.analysis.cli``)."""
 
-from baselines.common.extras import exit_on_missing_extra
+from baselines.common.commands import one_line_errors
 
-with exit_on_missing_extra("python -m baselines.analysis"):
+with one_line_errors("python -m baselines.analysis"):
     from baselines.analysis.cli import main
 
     main()

@@ -3,16 +3,15 @@
 ``require(module, purpose)`` imports a module of an extra or raises ``MissingExtra`` (a
 ``ModuleNotFoundError``) whose message gives both install forms, that of a checkout
 (``pip install -e ".[npmp]"``) and that of the package (``pip install
-"humanoid-football[npmp]"``). Commands wrap their body in ``exit_on_missing_extra(command)``,
-which turns ``MissingExtra``, or a bare ``ModuleNotFoundError`` of a module an extra provides,
-into that one line (``SystemExit``) instead of a traceback.
+"humanoid-football[npmp]"``). Commands wrap their body in
+``baselines.common.commands.one_line_errors(command)``, which turns ``MissingExtra``, or a bare
+``ModuleNotFoundError`` of a module an extra provides, into that one line instead of a
+traceback.
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Iterator
-from contextlib import contextmanager
 from types import ModuleType
 
 #: Which ``pip install "humanoid-football[EXTRA]"`` provides a module.
@@ -64,21 +63,6 @@ def require(module: str, purpose: str = "") -> ModuleType:
         if error.name is not None and error.name.split(".")[0] != top:
             raise
         raise MissingExtra(missing_message(module, purpose), name=module) from error
-
-
-@contextmanager
-def exit_on_missing_extra(command: str) -> Iterator[None]:
-    """Runs the block; a missing optional module ends the program with one line (exit status
-    1) naming the extra, instead of a traceback. ``command`` names what needed it."""
-    try:
-        yield
-    except ModuleNotFoundError as error:
-        top = (error.name or "").split(".")[0]
-        if isinstance(error, MissingExtra):
-            raise SystemExit(f"{command}: {error}") from None
-        if top not in EXTRA_OF_MODULE:
-            raise
-        raise SystemExit(f"{command}: {missing_message(top)}") from None
 
 
 def lazy_exports(package: str, exports: dict[str, str]):

@@ -2,9 +2,9 @@
 
 import sys
 
-from baselines.common.extras import exit_on_missing_extra
+from baselines.common.commands import one_line_errors
 
-with exit_on_missing_extra("python -m baselines.mocap"):
+with one_line_errors("python -m baselines.mocap"):
     from baselines.mocap.cli import main
 
     status = main()

@@ -1,9 +1,9 @@
 """``python -m baselines.mpo`` (see ``baselines.mpo.cli``)."""
 
-from baselines.common.extras import exit_on_missing_extra
+from baselines.common.commands import one_line_errors
 
 if __name__ == "__main__":
-    with exit_on_missing_extra("python -m baselines.mpo"):
+    with one_line_errors("python -m baselines.mpo"):
         from baselines.mpo.cli import main
 
         main()

@@ -1,8 +1,8 @@
 """``python -m baselines.stage2`` (see ``baselines.stage2.cli``)."""
 
-from baselines.common.extras import exit_on_missing_extra
+from baselines.common.commands import one_line_errors
 
-with exit_on_missing_extra("python -m baselines.stage2"):
+with one_line_errors("python -m baselines.stage2"):
     from baselines.stage2.cli import main
 
     main()
