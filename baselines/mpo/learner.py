@@ -74,11 +74,13 @@ class Learner:
         self.target_policy = copy.deepcopy(self.policy).requires_grad_(False)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         self.duals = DualVariables(action_dim, config)
+        # Fused Adam (one kernel over all parameters; the same update as the loop / foreach
+        # implementations up to float rounding).
         self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=config.policy_lr,
-                                           foreach=True)
+                                           fused=True)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr,
-                                           foreach=True)
-        self.dual_opt = torch.optim.Adam(self.duals.parameters(), lr=config.dual_lr, foreach=True)
+                                           fused=True)
+        self.dual_opt = torch.optim.Adam(self.duals.parameters(), lr=config.dual_lr, fused=True)
         self.gammas = torch.tensor([c.gamma for c in config.channels], dtype=torch.float32)
         self.alphas = torch.tensor([c.alpha for c in config.channels], dtype=torch.float32)
         self.priors = list(priors)
@@ -125,8 +127,9 @@ class Learner:
             t_emb, _ = self.target_critic.embed(rest, target_c_state)
             noise = torch.randn((cfg.num_samples, *t_mean.shape))
             sampled = t_mean + t_std * noise  # [N, T+1, B, A]
-            q_sampled = self.target_critic.q(t_emb, sampled)  # [N, T+1, B, M]
-            q_taken = self.target_critic.q(t_emb, actions)
+            # One critic call for the replayed and the N sampled actions: [N+1, T+1, B, M].
+            q_all = self.target_critic.q(t_emb, torch.cat([actions.unsqueeze(0), sampled]))
+            q_taken, q_sampled = q_all[0], q_all[1:]
             log_rhos = gaussian_log_prob(actions, t_mean, t_std) - log_mu
             targets = retrace_targets(
                 rewards, discounts, self.gammas, q_taken, q_sampled.mean(0), log_rhos, valid,

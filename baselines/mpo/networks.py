@@ -252,11 +252,20 @@ class CriticNetwork(nn.Module):
         return self.torso(obs, state)
 
     def q(self, embedding: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """``embedding [..., D]`` (broadcast over leading sample axes of ``action [..., A]``)."""
-        emb = embedding.expand(*action.shape[:-1], embedding.shape[-1])
+        """``embedding [..., D]`` (broadcast over leading sample axes of ``action [..., A]``).
+
+        The head's first layer is ``W [e; a] + b = (W_e e + b) + W_a a``: the embedding part
+        is computed once per state and broadcast over the sampled actions, which is the same
+        value as concatenating ``[e, a]`` per sample (up to float summation order) at a
+        fraction of the cost when many actions share a state (the E-step's N samples).
+        """
         if self.bounded:
             action = action.clamp(-1.0, 1.0)
-        return self.out(self.head(torch.cat([emb, action], dim=-1)))
+        first = self.head[0]
+        d = embedding.shape[-1]
+        hidden = F.linear(action, first.weight[:, d:].contiguous())
+        hidden = hidden.add_(F.linear(embedding, first.weight[:, :d], first.bias))
+        return self.out(self.head[1:](hidden))
 
 
 def obs_to_torch(obs: np.ndarray | dict[str, np.ndarray]) -> Observation:
