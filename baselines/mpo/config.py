@@ -119,9 +119,18 @@ class MPOConfig:
     replay_capacity: int = 100_000  # In sequences.
     min_replay_size: int = 1_000  # In environment steps before learning starts.
     batch_size: int = 64  # Sequences per learner step.
-    # Sampled transitions per environment step (Acme's samples_per_insert counted in
-    # transitions); updates are due every batch_size * sequence_length / replay_ratio env steps.
+    # The replay ratio: sampled transitions per environment step (Acme's samples_per_insert,
+    # counted in transitions; Acme MPO's default 32.0, the value here). Updates are due every
+    # batch_size * sequence_length / replay_ratio env steps (``train.updates_due``), so
+    # replay_ratio = batch_size * sequence_length is one update per env step. The paper does not
+    # state its ratio (its learners and actors run asynchronously on separate machines).
     replay_ratio: float = 32.0
+    # Acme's samples_per_insert_tolerance_rate (0.1): with ``parallel`` the actor may run ahead
+    # of the updates owed by ``replay_tolerance * min_replay_size * replay_ratio /
+    # (batch_size * sequence_length)`` updates (at least one; Acme's error buffer
+    # ``min_replay_size * tolerance * samples_per_insert``, in samples) before it waits for
+    # the learner; the learner never samples more than is owed.
+    replay_tolerance: float = 0.1
 
     # --- Optimisation (Acme defaults).
     policy_lr: float = 1e-4
@@ -133,6 +142,12 @@ class MPOConfig:
 
     # --- Training loop.
     num_envs: int = 1  # Independent agents acting (one replay adder each).
+    # Acting and learning in parallel (``baselines.mpo.parallel``): the learner and the replay
+    # in their own process, publishing policy weights every ``weights_period`` updates, the
+    # rate limiter holding ``replay_ratio``. False: the synchronous loop (exact, seeded).
+    parallel: bool = False
+    weights_period: int = 10
+    learner_threads: int | None = None  # Torch threads for learning (parallel.learner_threads).
     eval_every: int = 5_000
     eval_episodes: int = 5
     checkpoint_every: int = 10_000
@@ -151,6 +166,10 @@ class MPOConfig:
             raise ValueError("burn_in only makes sense with use_lstm=True")
         if self.init_stddev is not None and not self.init_stddev > 0:
             raise ValueError(f"init_stddev must be positive or None, got {self.init_stddev!r}")
+        if not self.replay_ratio > 0:
+            raise ValueError(f"replay_ratio must be positive, got {self.replay_ratio!r}")
+        if self.replay_tolerance < 0 or self.weights_period < 1:
+            raise ValueError("replay_tolerance >= 0 and weights_period >= 1 required")
         if any(w < 0 for w in self.prior_weights):
             raise ValueError("prior weights beta_i must be non-negative")
 

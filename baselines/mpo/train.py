@@ -1,10 +1,12 @@
-"""Single-process training loop: a Gymnasium vector env -> Actor -> SequenceAdder -> replay ->
-Learner.
+"""Training loop: a Gymnasium vector env -> Actor -> SequenceAdder -> replay -> Learner.
 
-The loop is deliberately simple (one process, ``num_envs`` independent agents stepped in
-lock-step through one ``gymnasium.vector.VectorEnv``, acting in one batched forward pass) but
-keeps the seams a distributed runtime needs: acting, replay and learning only talk through
-``Actor.act``/``Actor.load_policy``, ``SequenceReplay.add``/``sample`` and ``Learner.step``.
+``num_envs`` independent agents are stepped in lock-step through one
+``gymnasium.vector.VectorEnv``, acting in one batched forward pass. Acting, replay and learning
+only talk through ``Actor.act``/``Actor.load_policy``, ``SequenceReplay.add``/``sample`` and
+``Learner.step``, so they run either in this process one after another (the synchronous loop,
+exact and seeded; the default) or, with ``MPOConfig.parallel``, with the replay and the learner
+in a learner process and a rate limiter holding the replay ratio (``baselines.mpo.parallel``).
+Torch threads are set for the duration of ``train`` (``parallel.learner_threads``).
 
 Environments (:func:`make_vector_env`): this suite's ids (football and drills) are built by
 ``gym.make_vec``, which steps their copies in native threads in one process
@@ -15,7 +17,7 @@ ended env itself with the seed ``seed + 1000 i + episodes``, so the trajectories
 
 Replay ratio bookkeeping: the number of learner updates due is a pure function of the number
 of environment steps (``updates_due``), so a run resumed from a checkpoint performs exactly the
-updates an uninterrupted run would.
+updates an uninterrupted run would (and a parallel run as many updates as a synchronous one).
 
 Checkpoints (``checkpoint.pt``) hold plain types and tensors only (the config as JSON, replay
 arrays as tensors) and are read with ``torch.load(weights_only=True)``, so a crafted file cannot
@@ -72,7 +74,8 @@ from football_env.rewards import channel_key
 CHECKPOINT_NAME = "checkpoint.pt"
 CHECKPOINT_FORMAT = "humanoid-football/mpo-checkpoint/2"
 #: Config fields a resumed run may change (they do not affect what is learned).
-RESUMABLE_CONFIG_CHANGES = frozenset({"eval_every", "eval_episodes", "checkpoint_every"})
+RESUMABLE_CONFIG_CHANGES = frozenset({"eval_every", "eval_episodes", "checkpoint_every",
+                                      "parallel", "weights_period", "learner_threads"})
 
 
 @functools.lru_cache(maxsize=128)
@@ -180,6 +183,7 @@ class Trainer:
         obs_space, act_space = self.envs.single_observation_space, self.envs.single_action_space
         if not isinstance(act_space, gym.spaces.Box):
             raise TypeError("MPO here supports Box action spaces only")
+        self.priors = list(priors)
         self.learner = Learner(obs_space, act_space, config, priors)
         self.actor = Actor(obs_space, act_space, config, seed=config.seed)
         self.actor.load_policy(self.learner.policy_state_dict())
@@ -229,7 +233,12 @@ class Trainer:
         progress: bool = True,
         callback: Callable[[Trainer], None] | None = None,
     ) -> History:
-        """Trains until ``total_env_steps`` (counting steps already done before a resume)."""
+        """Trains until ``total_env_steps`` (counting steps already done before a resume).
+
+        With ``config.parallel`` the learner and the replay run in a learner process for the
+        duration of the call (``baselines.mpo.parallel``); on return, and before every
+        checkpoint, their state is copied back into :attr:`learner` and :attr:`replay`, which
+        are stale in between."""
         cfg, c = self.config, self.counters
         n = self.envs.num_envs
         obs, _ = self.envs.reset(seed=[self._episode_seed(i) for i in range(n)])
@@ -239,53 +248,93 @@ class Trainer:
                            desc="mpo", unit="step", dynamic_ncols=True)
         due_since: int | None = None  # env steps when a checkpoint fell due, if pending
         at_episode_ends: bool | None = None  # did the last step end every env's episode?
-        while c.env_steps < total_env_steps:
-            out = self.actor.act(obs, state)
-            next_obs, reward, term, trunc, infos = self.envs.step(out.env_action)
-            rewards = extract_rewards(reward, infos, cfg.channels)
-            done = np.logical_or(term, trunc)
-            seeds: list[int | None] = [None] * n
-            ep_return += reward
-            for i in range(n):
-                row = [s[i].numpy() for s in state]
-                seqs = self.adders[i].add(map_obs(obs, itemgetter(i)), row, out.action[i],
-                                          out.log_prob[i], rewards[i], 0.0 if term[i] else 1.0)
-                if done[i]:
-                    seqs += self.adders[i].end_episode(map_obs(next_obs, itemgetter(i)), row)
-                    c.episodes += 1
-                    self.history.train_returns.append((c.env_steps + n, float(ep_return[i])))
-                    ep_return[i] = 0.0
-                    seeds[i] = self._episode_seed(i)
-                for s in seqs:
-                    self.replay.add(s)
-                c.sequences_added += len(seqs)
-            if done.any():
-                next_obs, _ = self.envs.reset(seed=seeds, options={"reset_mask": done})
-            obs = next_obs
-            state = self.actor.reset_state(out.state, done)
-            prev_steps = c.env_steps
-            c.env_steps += n
-            bar.update(n)
-            self._learn()
-            if cfg.eval_every and c.env_steps // cfg.eval_every > prev_steps // cfg.eval_every:
-                self.history.evals.append((c.env_steps, self.evaluate(cfg.eval_episodes)))
-                bar.set_postfix(eval_return=f"{self.history.evals[-1][1]:.1f}",
-                                updates=c.learner_steps)
-            if (self.checkpoint_path is not None and cfg.checkpoint_every
-                    and c.env_steps // cfg.checkpoint_every > prev_steps // cfg.checkpoint_every
-                    and due_since is None):
-                due_since = c.env_steps
-            if due_since is not None and (
-                    done.all() or c.env_steps - due_since >= cfg.checkpoint_every):
-                self.save_checkpoint(self.checkpoint_path, exact=bool(done.all()))
-                due_since = None
-            at_episode_ends = bool(done.all())
-            if callback is not None:
-                callback(self)
-        bar.close()
+        from baselines.mpo.parallel import LearnerProcess, learner_threads, to_bytes
+
+        remote, threads = None, torch.get_num_threads()
+        if cfg.parallel and c.env_steps < total_env_steps:
+            remote = LearnerProcess(self.envs.single_observation_space,
+                                    self.envs.single_action_space, cfg, self.priors,
+                                    to_bytes(self._learner_state()))
+            torch.set_num_threads(1)  # The actor's share; the learner has the other cores.
+        else:
+            torch.set_num_threads(learner_threads(cfg))
+        try:
+            while c.env_steps < total_env_steps:
+                out = self.actor.act(obs, state)
+                next_obs, reward, term, trunc, infos = self.envs.step(out.env_action)
+                rewards = extract_rewards(reward, infos, cfg.channels)
+                done = np.logical_or(term, trunc)
+                seeds: list[int | None] = [None] * n
+                ep_return += reward
+                new: list[dict[str, np.ndarray]] = []
+                for i in range(n):
+                    row = [s[i].numpy() for s in state]
+                    seqs = self.adders[i].add(map_obs(obs, itemgetter(i)), row, out.action[i],
+                                              out.log_prob[i], rewards[i],
+                                              0.0 if term[i] else 1.0)
+                    if done[i]:
+                        seqs += self.adders[i].end_episode(map_obs(next_obs, itemgetter(i)),
+                                                           row)
+                        c.episodes += 1
+                        self.history.train_returns.append((c.env_steps + n,
+                                                           float(ep_return[i])))
+                        ep_return[i] = 0.0
+                        seeds[i] = self._episode_seed(i)
+                    new += seqs
+                c.sequences_added += len(new)
+                if done.any():
+                    next_obs, _ = self.envs.reset(seed=seeds, options={"reset_mask": done})
+                obs = next_obs
+                state = self.actor.reset_state(out.state, done)
+                prev_steps = c.env_steps
+                c.env_steps += n
+                if remote is None:
+                    for seq in new:
+                        self.replay.add(seq)
+                    self._learn()
+                else:
+                    self._learn_parallel(remote, new)
+                bar.update(n)
+                if c.env_steps // 100 > prev_steps // 100:
+                    bar.set_postfix(self._progress_fields(), refresh=False)
+                if cfg.eval_every and c.env_steps // cfg.eval_every > prev_steps // cfg.eval_every:
+                    self.history.evals.append((c.env_steps, self.evaluate(cfg.eval_episodes)))
+                    bar.set_postfix(self._progress_fields())
+                if (self.checkpoint_path is not None and cfg.checkpoint_every
+                        and c.env_steps // cfg.checkpoint_every
+                        > prev_steps // cfg.checkpoint_every and due_since is None):
+                    due_since = c.env_steps
+                if due_since is not None and (
+                        done.all() or c.env_steps - due_since >= cfg.checkpoint_every):
+                    if remote is not None:
+                        self._pull(remote)
+                    self.save_checkpoint(self.checkpoint_path, exact=bool(done.all()))
+                    due_since = None
+                at_episode_ends = bool(done.all())
+                if callback is not None:
+                    callback(self)
+            if remote is not None:
+                self._pull(remote, catch_up=True)
+        finally:
+            if remote is not None:
+                remote.close()
+            torch.set_num_threads(threads)
+            bar.close()
         if self.checkpoint_path is not None and at_episode_ends is not None:
             self.save_checkpoint(self.checkpoint_path, exact=at_episode_ends)
         return self.history
+
+    def _progress_fields(self) -> dict[str, str]:
+        """Progress-line fields: updates, updates per env step since learning started against
+        the replay ratio's, and the last evaluation return."""
+        c, cfg = self.counters, self.config
+        per_step = cfg.replay_ratio / (cfg.batch_size * cfg.sequence_length)
+        learning = max(1, c.env_steps - cfg.min_replay_size)
+        fields = {"updates": str(c.learner_steps),
+                  "upd/step": f"{c.learner_steps / learning:.2f}/{per_step:.2f}"}
+        if self.history.evals:
+            fields["eval_return"] = f"{self.history.evals[-1][1]:.1f}"
+        return fields
 
     # ----------------------------------------------------------------------------- learning
     def _learn(self) -> None:
@@ -298,6 +347,43 @@ class Trainer:
             self.last_stats = self.learner.step(batch)
             c.learner_steps += 1
         self.actor.load_policy(self.learner.policy_state_dict())
+
+    def _learn_parallel(self, remote: Any, sequences: list[dict[str, np.ndarray]]) -> None:
+        """Sends the step's sequences, takes the newest weights, and waits while the learner
+        lags the replay ratio by more than its tolerance (``baselines.mpo.parallel``)."""
+        c = self.counters
+        remote.insert(sequences, c.env_steps)
+        weights = remote.poll()
+        behind = updates_due(c.env_steps, self.config) - remote.tolerance
+        if remote.learner_steps < behind:
+            remote.wait_for(behind)
+            weights = remote.poll() or weights
+        if weights is not None:
+            self.actor.load_policy(weights)
+        c.learner_steps, self.last_stats = remote.learner_steps, remote.stats
+
+    def _learner_state(self) -> dict[str, Any]:
+        """What the learner process starts from (``parallel.LearnerProcess``)."""
+        from baselines.mpo.parallel import replay_state
+
+        return {"learner": self.learner.state_dict(),
+                "replay": replay_state(self.replay) if len(self.replay) else None,
+                "rng": self.rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+                "learner_steps": self.counters.learner_steps,
+                "env_steps": self.counters.env_steps}
+
+    def _pull(self, remote: Any, catch_up: bool = False) -> None:
+        """Copies the learner process's networks, replay and RNGs into this trainer."""
+        from baselines.mpo.parallel import load_replay_state
+
+        state = remote.pull(catch_up)
+        self.learner.load_state_dict(state["learner"])
+        self.actor.load_policy(self.learner.policy_state_dict())
+        load_replay_state(self.replay, state["replay"])
+        self.rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(state["torch_rng"])
+        self.counters.learner_steps = int(state["learner_steps"])
+        self.last_stats = state["stats"]
 
     # ----------------------------------------------------------------------------- checkpoints
     def state_dict(self, exact: bool = False) -> dict[str, Any]:
