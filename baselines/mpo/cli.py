@@ -5,7 +5,9 @@ Trains MPO on a Gymnasium Box-action env and saves into ``--checkpoint-dir`` (de
 continues from it) and, when ``baselines.policy`` is available, the trained policy as
 ``policy.json`` + ``policy.safetensors`` (runs in NumPy: ``baselines.policy.load_policy``).
 ``--smoke`` runs a tiny fixed-seed configuration for a couple of thousand steps (CI /
-installation check). Needs the train extra (torch).
+installation check). ``--replay-ratio`` sets how much is learned per env step and ``--loop``
+whether the learner runs in its own process (the default with 2 or more cores). Needs the
+train extra (torch).
 """
 
 from __future__ import annotations
@@ -27,6 +29,14 @@ def _parser(default_env: str) -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=1,
                    help="envs acting in lock-step in one vector env (this suite's ids step "
                         "them in native threads)")
+    p.add_argument("--replay-ratio", type=float, default=None,
+                   help="sampled transitions per env step (Acme's samples_per_insert in "
+                        "transitions; the preset's batch 32 x 5 steps = 160 is one update per "
+                        "env step; Acme MPO's default is 32). Default: the preset's (160)")
+    p.add_argument("--loop", choices=("auto", "sync", "parallel"), default="auto",
+                   help="sync: acting and learning in turn in one process (exact, seeded); "
+                        "parallel: the learner in its own process (baselines.mpo.parallel); "
+                        "auto: parallel with 2 or more cores, sync for --smoke")
     p.add_argument("--lstm", action="store_true",
                    help="LSTM policy and critic trained on sequences with burn-in")
     p.add_argument("--checkpoint-dir", default=None,
@@ -57,10 +67,16 @@ def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") ->
 
     recurrent = dict(use_lstm=True, sequence_length=10, sequence_period=5, burn_in=5,
                      lstm_size=128, batch_size=16) if args.lstm else {}
+    from baselines.mpo.parallel import available_cores
+
     make = smoke_config if args.smoke else control_config
     steps = 2_000 if args.smoke else args.steps
+    parallel = args.loop == "parallel" or (
+        args.loop == "auto" and not args.smoke and available_cores() >= 2)
+    if args.replay_ratio is not None:
+        recurrent["replay_ratio"] = args.replay_ratio
     cfg = make(seed=args.seed, checkpoint_every=args.checkpoint_every, num_envs=args.num_envs,
-               eval_every=0 if args.smoke else args.eval_every, **recurrent)
+               eval_every=0 if args.smoke else args.eval_every, parallel=parallel, **recurrent)
     out = Path(args.checkpoint_dir or default_checkpoint_dir(args.env, args.seed))
     trainer = Trainer(args.env, cfg, checkpoint_dir=out)
     before = trainer.evaluate(3) if args.smoke else None

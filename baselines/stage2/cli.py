@@ -45,7 +45,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gradient steps per distillation seed")
     p.add_argument("--distill-episodes", type=int, default=None,
                    help="expert episodes collected for distillation")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--replay-ratio", type=float, default=None,
+                   help="experts' sampled transitions per env step (MPOConfig.replay_ratio; "
+                        "None: the preset's, 160 = one update per env step for the default "
+                        "batch of 32 x 5 steps; Acme MPO's default is 32)")
+    p.add_argument("--loop", choices=("sync", "parallel"), default="sync",
+                   help="sync: each expert acts and learns in turn (exact, seeded); parallel: "
+                        "its learner in its own process (baselines.mpo.parallel)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the populations and experts")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -64,6 +71,9 @@ def main(argv: Sequence[str] | None = None) -> dict:
     if args.no_evolve:
         pop = replace(pop, evolve=False)
     cfg.population = pop
+    if args.replay_ratio is not None:
+        cfg.mpo = replace(cfg.mpo, replay_ratio=args.replay_ratio)
+    cfg.mpo = replace(cfg.mpo, parallel=args.loop == "parallel")
     if args.distill_steps is not None:
         cfg.distill = replace(cfg.distill, steps=args.distill_steps)
     if args.distill_episodes is not None:

@@ -41,3 +41,28 @@ def test_cli_help_names_the_command_and_every_default(capsys):
     text = capsys.readouterr().out
     assert text.startswith("usage: python -m baselines.mpo")
     assert "(default: 30000)" in text and "(default: Pendulum-v1)" in text
+
+
+def test_cli_every_option_is_described():
+    from baselines.mpo.cli import _parser
+
+    actions = [a for a in _parser("Pendulum-v1")._actions if a.option_strings]
+    undescribed = [a.option_strings[-1] for a in actions if not (a.help or "").strip()]
+    assert not undescribed and any("--replay-ratio" in a.option_strings for a in actions)
+
+
+def test_cli_replay_ratio_and_loop_reach_the_config(tmp_path, monkeypatch):
+    import sys
+
+    from baselines.mpo import train
+
+    configs = []
+    monkeypatch.setitem(sys.modules, "baselines.policy", None)
+    monkeypatch.setattr(train.Trainer, "train",
+                        lambda self, steps, progress=True: configs.append(self.config)
+                        or self.history)
+    monkeypatch.setattr(train.Trainer, "evaluate", lambda self, episodes: 0.0)
+    common = ["--no-progress", "--checkpoint-dir", str(tmp_path), "--steps", "10"]
+    main([*common, "--replay-ratio", "40", "--loop", "parallel"])
+    main([*common, "--replay-ratio", "40", "--loop", "sync"])
+    assert [(c.replay_ratio, c.parallel) for c in configs] == [(40.0, True), (40.0, False)]
