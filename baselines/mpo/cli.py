@@ -5,9 +5,8 @@ Trains MPO on a Gymnasium Box-action env and saves into ``--checkpoint-dir`` (de
 continues from it) and, when ``baselines.policy`` is available, the trained policy as
 ``policy.json`` + ``policy.safetensors`` (runs in NumPy: ``baselines.policy.load_policy``).
 ``--smoke`` runs a tiny fixed-seed configuration for a couple of thousand steps (CI /
-installation check). ``--replay-ratio`` sets how much is learned per env step and ``--loop``
-whether the learner runs in its own process (the default with 2 or more cores). Needs the
-train extra (torch).
+installation check). ``--replay-ratio`` sets how much is learned per env step and
+``--loop parallel`` runs the learner in its own process. Needs the train extra (torch).
 """
 
 from __future__ import annotations
@@ -33,10 +32,11 @@ def _parser(default_env: str) -> argparse.ArgumentParser:
                    help="sampled transitions per env step (Acme's samples_per_insert in "
                         "transitions; the preset's batch 32 x 5 steps = 160 is one update per "
                         "env step; Acme MPO's default is 32). Default: the preset's (160)")
-    p.add_argument("--loop", choices=("auto", "sync", "parallel"), default="auto",
+    p.add_argument("--loop", choices=("sync", "parallel"), default="sync",
                    help="sync: acting and learning in turn in one process (exact, seeded); "
-                        "parallel: the learner in its own process (baselines.mpo.parallel); "
-                        "auto: parallel with 2 or more cores, sync for --smoke")
+                        "parallel: the learner in its own process (baselines.mpo.parallel), "
+                        "which pays where acting costs about as much as learning (low replay "
+                        "ratio, free cores)")
     p.add_argument("--lstm", action="store_true",
                    help="LSTM policy and critic trained on sequences with burn-in")
     p.add_argument("--checkpoint-dir", default=None,
@@ -67,12 +67,9 @@ def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") ->
 
     recurrent = dict(use_lstm=True, sequence_length=10, sequence_period=5, burn_in=5,
                      lstm_size=128, batch_size=16) if args.lstm else {}
-    from baselines.mpo.parallel import available_cores
-
     make = smoke_config if args.smoke else control_config
     steps = 2_000 if args.smoke else args.steps
-    parallel = args.loop == "parallel" or (
-        args.loop == "auto" and not args.smoke and available_cores() >= 2)
+    parallel = args.loop == "parallel"
     if args.replay_ratio is not None:
         recurrent["replay_ratio"] = args.replay_ratio
     cfg = make(seed=args.seed, checkpoint_every=args.checkpoint_every, num_envs=args.num_envs,

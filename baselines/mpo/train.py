@@ -354,9 +354,11 @@ class Trainer:
         c = self.counters
         remote.insert(sequences, c.env_steps)
         weights = remote.poll()
-        behind = updates_due(c.env_steps, self.config) - remote.tolerance
-        if remote.learner_steps < behind:
-            remote.wait_for(behind)
+        due = updates_due(c.env_steps, self.config)
+        if remote.learner_steps < due - remote.tolerance:
+            # Wait until every owed update is made, so that the actor then runs a whole
+            # tolerance ahead again rather than waking at every update.
+            remote.wait_for(due)
             weights = remote.poll() or weights
         if weights is not None:
             self.actor.load_policy(weights)
