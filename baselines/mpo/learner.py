@@ -52,6 +52,17 @@ def batch_to_time_major(batch: dict[str, np.ndarray]) -> dict[str, Any]:
     return out
 
 
+def _adam(params: Any, lr: float) -> torch.optim.Adam:
+    """Fused Adam (one kernel over all parameters; the same update as the foreach
+    implementation up to float rounding), or foreach Adam where this torch has no fused CPU
+    kernel (before torch 2.4)."""
+    params = list(params)
+    try:
+        return torch.optim.Adam(params, lr=lr, fused=True)
+    except RuntimeError:
+        return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
 def _slice(obs: Observation, start: int, stop: int) -> Observation:
     return map_obs(obs, lambda x: x[start:stop])
 
@@ -74,13 +85,9 @@ class Learner:
         self.target_policy = copy.deepcopy(self.policy).requires_grad_(False)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         self.duals = DualVariables(action_dim, config)
-        # Fused Adam (one kernel over all parameters; the same update as the loop / foreach
-        # implementations up to float rounding).
-        self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=config.policy_lr,
-                                           fused=True)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr,
-                                           fused=True)
-        self.dual_opt = torch.optim.Adam(self.duals.parameters(), lr=config.dual_lr, fused=True)
+        self.policy_opt = _adam(self.policy.parameters(), config.policy_lr)
+        self.critic_opt = _adam(self.critic.parameters(), config.critic_lr)
+        self.dual_opt = _adam(self.duals.parameters(), config.dual_lr)
         self.gammas = torch.tensor([c.gamma for c in config.channels], dtype=torch.float32)
         self.alphas = torch.tensor([c.alpha for c in config.channels], dtype=torch.float32)
         self.priors = list(priors)
