@@ -17,6 +17,13 @@ extends the leg (the BoxHead jumps).
   when on the wrong side) and drives it towards the goal.
 * ``defender``: holds a point on the segment from its own goal to the ball and clears the
   ball towards the opponent goal when it comes close.
+
+Every bot gets unstuck (:class:`Bot`): when it has been driving or turning without moving
+for ``STUCK_SECONDS`` (pressed against another player, or pinning the ball against a line
+or in a corner), or has stood beside a ball nobody moves for ``IDLE_BALL_SECONDS``, it backs
+off turning to one side and drives off sideways for ``ESCAPE_SECONDS``, then comes at the
+ball again from the new angle. The side is drawn from the bot's own seeded generator, so
+two mirrored bots locked together part, and a bot is deterministic given its seed.
 """
 
 from __future__ import annotations
@@ -26,6 +33,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from football_env.constants import CONTROL_TIMESTEP
 
 Observation = Mapping[str, Any]
 
@@ -45,8 +54,25 @@ BLOCKED_DISTANCE = 0.9
 #: How far (m) beyond the field lines the bots' aim points may lie (the hoardings stand
 #: 1.2 m beyond them; the BoxHead's wheel is 0.35 m wide).
 FIELD_MARGIN = 0.7
-#: Distance (m) to a target below which the bots slow down (they roll at up to ~5 m/s).
-APPROACH = 3.0
+#: Distance (m) to a target below which the bots slow down (they roll at up to ~5 m/s;
+#: 3.0 before issue 29: the shooter then scored 8 goals in 10 45-s matches against random,
+#: 15 with 1.5).
+APPROACH = 1.5
+
+#: Control step (s) the bots count time in.
+STEP_SECONDS = CONTROL_TIMESTEP
+#: Forward speed (m/s) and yaw rate (rad/s) below which a bot counts as not moving.
+STUCK_SPEED = 0.3
+#: Seconds of driving or turning without moving after which a bot changes its approach.
+STUCK_SECONDS = 1.0
+#: Seconds beside a still ball (within ``IDLE_BALL_DISTANCE`` m, both still) after which a
+#: bot changes its approach.
+IDLE_BALL_SECONDS = 2.0
+IDLE_BALL_DISTANCE = 2.5
+#: Length (s) of the manoeuvre: the first ``BACK_OFF_SHARE`` of it reversing while turning,
+#: the rest driving off at right angles to the ball's direction.
+ESCAPE_SECONDS = 1.2
+BACK_OFF_SHARE = 0.4
 
 _KEYS = ("ball_ego_position", "opponent_goal_mid", "team_goal_mid")
 
@@ -88,6 +114,7 @@ class View:
     own: np.ndarray  # own goal centre
     yaw_rate: float  # rad/s, counter-clockwise
     speed: float  # m/s, forward
+    ball_speed: float = 0.0  # m/s, the ball relative to the player (horizontal)
     field: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
     """(centre, unit towards the opponent goal, unit to its left, half extents) of the
     field, from the field-corner observations; None without them."""
@@ -117,8 +144,10 @@ class View:
             diagonal = far_left - near_right
             field = (0.5 * (far_left + near_right), ex, ey,
                      0.5 * np.abs([diagonal @ ex, diagonal @ ey]))
+        ball_velocity = observation.get("ball_ego_linear_velocity", np.zeros(3))
         return cls(_xy(observation, "ball_ego_position"), goal, own, float(gyro @ up),
-                   float(velocity.ravel()[0]), field)
+                   float(velocity.ravel()[0]), float(np.hypot(*np.ravel(ball_velocity)[:2])),
+                   field)
 
 
 def shoot_at(view: View, goal: np.ndarray) -> np.ndarray:
@@ -184,12 +213,20 @@ BOTS: dict[str, Callable[[View], np.ndarray]] = {
 }
 
 
-class Bot:
-    """One scripted player: ``bot(observation) -> action`` (float32, the BoxHead's 3 actions)."""
+def _steps(seconds: float) -> int:
+    return max(1, int(round(seconds / STEP_SECONDS)))
 
-    def __init__(self, name: str, fn: Callable[[View], np.ndarray]):
+
+class Bot:
+    """One scripted player: ``bot(observation) -> action`` (float32, the BoxHead's 3 actions),
+    one call per control step; it gets unstuck as the module docs say (``seed`` draws the
+    side it turns to)."""
+
+    def __init__(self, name: str, fn: Callable[[View], np.ndarray], seed: int | None = 0):
         self.name = name
         self._fn = fn
+        self._seed = 0 if seed is None else int(seed)
+        self.reset()
 
     def __call__(self, observation: Observation) -> np.ndarray:
         if not isinstance(observation, Mapping):
@@ -198,22 +235,63 @@ class Bot:
         missing = [k for k in _KEYS if k not in observation]
         if missing:
             raise KeyError(f"bot {self.name!r} needs observation keys {missing}")
-        return np.clip(self._fn(View.of(observation)), -1.0, 1.0).astype(np.float32)
+        view = View.of(observation)
+        action = self._escape(view) if self._escaping else self._fn(view)
+        if not self._escaping:
+            self._watch(view, action)
+        return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    @property
+    def escapes(self) -> int:
+        """How many times this episode the bot changed its approach."""
+        return self._escapes
+
+    @property
+    def _escaping(self) -> bool:
+        return self._escape_left > 0
+
+    def _watch(self, view: View, action: np.ndarray) -> None:
+        """Counts the steps driving without moving and beside an idle ball; starts the
+        manoeuvre when either lasts too long."""
+        still = abs(view.speed) < STUCK_SPEED
+        commanding = abs(float(action[0])) > 0.3 or abs(float(action[1])) > 0.3
+        blocked = still and abs(view.yaw_rate) < STUCK_SPEED and commanding
+        self._stuck = self._stuck + 1 if blocked else 0
+        near = float(np.hypot(*view.ball)) < IDLE_BALL_DISTANCE
+        self._idle = self._idle + 1 if still and near and view.ball_speed < STUCK_SPEED else 0
+        if self._stuck >= _steps(STUCK_SECONDS) or self._idle >= _steps(IDLE_BALL_SECONDS):
+            self._stuck = self._idle = 0
+            self._escape_left = _steps(ESCAPE_SECONDS)
+            self._side = float(self._rng.choice((-1.0, 1.0)))
+            self._escapes += 1
+
+    def _escape(self, view: View) -> np.ndarray:
+        """Back off turning towards ``_side``, then drive off at right angles to the ball."""
+        self._escape_left -= 1
+        if self._escape_left >= _steps(ESCAPE_SECONDS * (1.0 - BACK_OFF_SHARE)):
+            return np.array([0.8, -0.8 * self._side, -1.0])  # reverse, turning
+        away = _unit(view.ball)
+        sideways = self._side * np.array([-away[1], away[0]])
+        return drive_to(2.0 * sideways, view.yaw_rate)
 
     def reset(self) -> None:
-        """Bots are stateless (kept for the policy interface)."""
+        """A new episode: the manoeuvre state and the side generator start again."""
+        self._rng = np.random.default_rng(self._seed)
+        self._stuck = self._idle = self._escape_left = self._escapes = 0
+        self._side = 1.0
 
     def __repr__(self) -> str:
         return f"Bot({self.name!r})"
 
 
-def make_bot(name: str, action_space: Any = None) -> Bot:
+def make_bot(name: str, action_space: Any = None, seed: int | None = None) -> Bot:
     """The scripted bot ``name`` (one of ``BOTS``); ``action_space`` is checked to be the
-    BoxHead's (shape (3,)) when given."""
+    BoxHead's (shape (3,)) when given; ``seed`` (None: 0) seeds the side it turns to when
+    it gets unstuck."""
     if name not in BOTS:
         raise ValueError(f"unknown bot {name!r}; bots are {sorted(BOTS)}")
     shape = getattr(action_space, "shape", None)
     if action_space is not None and tuple(shape or ()) != (3,):
         raise ValueError(f"bot {name!r} plays the BoxHead walker (3 actions: roll, steer, "
                          f"kick), got an action space of shape {shape}; use walker='boxhead'")
-    return Bot(name, BOTS[name])
+    return Bot(name, BOTS[name], seed)

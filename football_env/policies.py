@@ -122,7 +122,7 @@ def resolve_policy(spec: str, env: Any, agent: str, seed: int | None = None) -> 
         if walker not in (None, "boxhead"):
             raise ValueError(f"{spec!r} is a scripted BoxHead bot; the env's walker is "
                              f"{walker!r} (use walker='boxhead', or 'random' or a policy file)")
-        return bots.make_bot(spec, env.action_space(agent))
+        return bots.make_bot(spec, env.action_space(agent), seed=seed)
     if spec in SHIPPED:
         spec = str(shipped_policy_path(spec))
     if is_policy_file(spec):

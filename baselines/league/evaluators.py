@@ -12,6 +12,7 @@ by name with a *spec*: a name or file that ``football_env.policies.resolve_polic
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -49,9 +50,37 @@ def is_snapshot(spec: str) -> bool:
     return is_policy_file(spec)
 
 
-def evaluator_team(spec: str, env: Any, seed: int = 0) -> CallableTeam:
-    """A team of independent clones of evaluator ``spec`` for ``env`` (a ParallelEnv)."""
+class LineupTeam:
+    """A side whose players come from several teams, used in player order and repeated
+    (``chaser_shooter,defender`` in 2v2: player 0 the shooter, player 1 the defender)."""
+
+    def __init__(self, teams: Sequence[CallableTeam], name: str = "") -> None:
+        self.teams, self.name = list(teams), name
+        self._team_of: dict[str, int] = {}
+
+    def reset(self, players: Sequence[str]) -> None:
+        self._team_of = {p: i % len(self.teams) for i, p in enumerate(players)}
+        for k, team in enumerate(self.teams):
+            team.reset([p for p in players if self._team_of[p] == k])
+
+    def __call__(self, observations: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        actions: dict[str, np.ndarray] = {}
+        for k, team in enumerate(self.teams):
+            own = {p: o for p, o in observations.items() if self._team_of[p] == k}
+            if own:
+                actions.update(team(own))
+        return actions
+
+
+def evaluator_team(spec: str, env: Any, seed: int = 0) -> CallableTeam | LineupTeam:
+    """A team of independent clones of evaluator ``spec`` for ``env`` (a ParallelEnv); a
+    comma-separated ``spec`` is a line-up (:class:`LineupTeam`), one name per player."""
     from football_env.policies import resolve_policy
+
+    if "," in spec:
+        names = [s.strip() for s in spec.split(",") if s.strip()]
+        return LineupTeam([evaluator_team(name, env, seed=seed * 31 + k)
+                           for k, name in enumerate(names)], name=spec)
 
     agent = env.possible_agents[0]
     space = env.action_space(agent)

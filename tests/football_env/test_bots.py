@@ -89,3 +89,51 @@ def test_policy_files_need_the_exported_policy_loader(tmp_path, monkeypatch):
     env = football_env.parallel_env(team_size=1, walker="boxhead")
     with pytest.raises(ModuleNotFoundError, match="needs baselines.policy"):
         resolve_policy(str(tmp_path / "team"), env, "home_0")
+
+
+def test_a_bot_driving_without_moving_backs_off_and_comes_again():
+    """Pressed against another player (it drives, the velocimeter reads zero): after
+    STUCK_SECONDS it reverses turning to a seeded side, then takes up its approach again."""
+    chaser = bots.make_bot("chaser", seed=4)
+    blocked = _obs(ball=(6.0, 0.0))  # the ball ahead, the bot not moving
+    steps = bots._steps(bots.STUCK_SECONDS)
+    for _ in range(steps):
+        assert chaser.escapes == 0
+        assert chaser(blocked)[0] < 0  # still driving at the ball
+    assert chaser.escapes == 1  # from the next step on it changes its approach
+    escape = [chaser(blocked) for _ in range(bots._steps(bots.ESCAPE_SECONDS))]
+    assert escape[0][0] > 0 and abs(escape[0][1]) > 0.5  # reverse, turning
+    assert chaser(blocked)[0] < 0  # the approach again
+    # deterministic given the seed: the same side after a reset, both sides over seeds
+    sides = set()
+    for seed in range(6):
+        bot = bots.make_bot("chaser", seed=seed)
+        first = [bot(blocked)[1] for _ in range(steps + 1)][-1]
+        bot.reset()
+        assert [bot(blocked)[1] for _ in range(steps + 1)][-1] == first
+        sides.add(np.sign(first))
+    assert sides == {-1.0, 1.0}
+
+
+def test_a_bot_beside_a_still_ball_it_cannot_move_changes_its_approach():
+    """The ball pinned in a corner: the bot stands at it, nothing moves (the defender on its
+    post facing a far ball does not count: the ball is not beside it)."""
+    shooter = bots.make_bot("chaser_shooter")
+    pinned = _obs(ball=(0.5, 0.4), goal=(-10.0, 0.0))
+    for _ in range(bots._steps(bots.IDLE_BALL_SECONDS)):
+        shooter(pinned)
+    assert shooter.escapes == 1
+    defender = bots.make_bot("defender")
+    for _ in range(2 * bots._steps(bots.IDLE_BALL_SECONDS)):
+        defender(_obs(ball=(20.0, 0.0), own=(-6.0, 0.0)))
+    assert defender.escapes == 0
+
+
+def test_the_default_match_no_longer_locks_up():
+    """The main command's match (2v2, chaser_shooter + defender a side), seed 0: the shooters
+    used to lock shoulder to shoulder 6 m from a ball lying still from 13 s to the end."""
+    from baselines.league.evaluation import evaluate
+
+    (record,) = evaluate("chaser_shooter,defender", "chaser_shooter,defender", matches=1,
+                         seconds=25.0, first_seed=0, team_size=2)
+    assert record.longest_ball_still < 5.0 and record.stall_share < 0.15
