@@ -250,11 +250,17 @@ def boxhead(**overrides: Any) -> Stage3Config:
       1e-3 the eighth population's top agent kept its kick mean pinned near -2.8 (outside
       the box on 99 / 30 / 100 % of steps), with 0.05 a probe's means stopped varying with
       the state, with 0.02 the ninth population's top agent is outside on 40 / 23 / 19 %
-      with spread 0.5-0.6 and beat random over 64 matches (+0.094, [+0.020, +0.167]).
+      with spread 0.5-0.6 and beat random over 64 matches (+0.094, [+0.020, +0.167]);
+    * training matches of the paper's 45 s (Sec. 2, "Episodes ... training matches last 45
+      seconds"; 15 s before issue 31): the 15 s agents froze in the later part of 90 s
+      matches, in positions (near a line, a post, a locked opponent) that matches ending
+      at 15 s rarely reach. The observations carry no clock and the time limit is a
+      truncation that bootstraps, so a longer match changes only which states are
+      trained on (docs/league.md, "Training match length").
     """
     kw: dict[str, Any] = dict(
-        train_time_limit=15.0, eval_time_limit=30.0, eval_matches=8, eval_every_steps=60_000,
-        eligible_steps=40_000, lr_range=(5e-4, 2e-3), matches_per_worker=4,
+        train_time_limit=TRAINING_TIME_LIMIT, eval_time_limit=30.0, eval_matches=8,
+        eval_every_steps=60_000, eligible_steps=40_000, lr_range=(5e-4, 2e-3), matches_per_worker=4,
         channel_settings={"scoring": {"alpha": 3.0},
                           "closest_velocity_to_ball": {"alpha": 0.3, "gamma": 0.9},
                           "velocity_ball_to_goal": {"alpha": 1.0, "gamma": 0.99}},
