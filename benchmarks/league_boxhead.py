@@ -11,12 +11,13 @@
 2. Plays the run's top agent (``best_agent.json``, or a frozen agent named by ``--agent``)
    and, as the baseline, the ``random`` evaluator against each opponent (``random``,
    ``chaser``) for ``--matches`` matches of ``--seconds`` (the paper's 90 s; sides
-   alternate), records every match
-   (``baselines.analysis.RecordingWrapper``) and reports the mean goal difference with a
-   95 % interval (Student t on the per-match differences) and the team's behaviour
-   statistics from ``baselines.analysis`` (possession, ball-to-goal velocity, ball control,
-   close to ball, speed; the paper's direction: trained agents hold the ball more and move it
-   toward the goal faster than random).
+   alternate; seeds ``--first-seed`` and up, 10 000 by default: away from training's),
+   records every match (``baselines.analysis.RecordingWrapper``) and reports the series as
+   ``benchmarks/evaluate.py`` does (``baselines.league.evaluation``: mean goal difference
+   with a 95 % interval, W / D / L, stall share) and the team's behaviour statistics from
+   ``baselines.analysis`` (possession, ball-to-goal velocity, ball control, close to ball,
+   speed; the paper's direction: trained agents hold the ball more and move it toward the
+   goal faster than random).
 3. Reports where the top agent's means lie (share outside the action box and their spread
    over states, per dimension; ``baselines.policy.diagnostics``).
 
@@ -43,7 +44,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from baselines.league.evaluation import EVALUATION_SEED
 
 #: Behaviour statistics reported per series (``baselines.analysis.registry`` keys).
 STATISTICS = ("possession", "ball_to_goal_velocity", "ball_control", "close_to_ball", "speed")
@@ -58,45 +59,26 @@ RECIPE = ["--prior-lambda", "0.2", "0.5", "--past-opponents", "0.5", "--eval-sec
 
 def measure(spec: str, opponent: str, matches: int, seconds: float, seed: int = 0
             ) -> dict[str, Any]:
-    """``spec`` against ``opponent`` over ``matches`` 1v1 BoxHead matches of ``seconds``."""
-    from scipy import stats as scipy_stats
-
-    import football_env
+    """``spec`` against ``opponent`` over ``matches`` 1v1 BoxHead matches of ``seconds`` on
+    seeds ``seed``, ``seed + 1``, ... (``baselines.league.evaluation``: sides alternate; goal
+    difference with its 95 % interval, W / D / L, stall share), with the behaviour
+    statistics of each match's recording."""
     from baselines.analysis.recorder import RecordingWrapper
     from baselines.analysis.recording import load_recording
     from baselines.analysis.registry import by_key
-    from baselines.league.evaluators import evaluator_team
-    from baselines.league.match import play_match
+    from baselines.league.evaluation import make_env, play_series, summarise
 
-    diffs: list[int] = []
-    goals: list[tuple[int, int]] = []  # (for, against) per match
-    values: dict[str, list[float]] = {k: [] for k in STATISTICS}
+    def behaviour(env: Any, side: int) -> dict[str, float]:
+        rec = load_recording(env.paths[-1])
+        return {key: float(by_key(key).fn(rec)[side]) for key in STATISTICS}
+
     with tempfile.TemporaryDirectory() as tmp:
-        env = RecordingWrapper(football_env.parallel_env(team_size=1, walker="boxhead",
-                                                         time_limit=seconds), tmp,
-                               record_qpos=False)
-        for m in range(matches):
-            home = m % 2 == 0
-            ours = evaluator_team(spec, env, seed + m)
-            theirs = evaluator_team(opponent, env, seed + 10_000 + m)
-            out = play_match(env, *((ours, theirs) if home else (theirs, ours)), seed=seed + m)
-            side = 0 if home else 1
-            goals.append((out.score[side], out.score[1 - side]))
-            diffs.append(goals[-1][0] - goals[-1][1])
-            rec = load_recording(env.paths[-1])
-            for key in STATISTICS:
-                values[key].append(float(by_key(key).fn(rec)[side]))
-        env.close()
-    d = np.asarray(diffs, float)
-    scored, conceded = (int(x) for x in np.sum(goals, axis=0))
-    half = (float(scipy_stats.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d)))
-            if len(d) > 1 else float("nan"))
-    return {"goal_diff": float(d.mean()), "ci95_low": float(d.mean() - half),
-            "ci95_high": float(d.mean() + half), "wins": int(np.sum(d > 0)),
-            "draws": int(np.sum(d == 0)), "losses": int(np.sum(d < 0)),
-            "goals_for": scored, "goals_against": conceded,
-            **{k: float(np.nanmean(v)) for k, v in values.items()}, "matches": matches,
-            "seconds": seconds}
+        env = RecordingWrapper(make_env(1, "boxhead", seconds), tmp, record_qpos=False)
+        try:
+            records = play_series(spec, opponent, range(seed, seed + matches), env, behaviour)
+        finally:
+            env.close()
+    return summarise(records)
 
 
 def policy_means(spec: str) -> dict[str, list[float]]:
@@ -166,6 +148,8 @@ def main() -> None:
     p.add_argument("--no-train", action="store_true")
     p.add_argument("--matches", type=int, default=64)
     p.add_argument("--seconds", type=float, default=90.0, help="match length (paper: 90 s)")
+    p.add_argument("--first-seed", type=int, default=EVALUATION_SEED,
+                   help="seed of the first match (far from the training seeds)")
     p.add_argument("--jobs", type=int, default=1, help="processes playing the series")
     p.add_argument("--teacher", default="chaser_shooter",
                    help="registered policy distilled into the teacher prior ('none': no prior)")
@@ -186,8 +170,8 @@ def main() -> None:
               for who, spec in (("best_agent", best), ("random", "random"))
               for opponent in ("random", "chaser")]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(measure, spec, opponent, args.matches, args.seconds)
-                   for _, spec, opponent in series]
+        futures = [pool.submit(measure, spec, opponent, args.matches, args.seconds,
+                               args.first_seed) for _, spec, opponent in series]
         for (key, _, _), future in zip(series, futures):
             report[key] = future.result()
             print(key, json.dumps(report[key]), flush=True)

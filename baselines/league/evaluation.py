@@ -13,8 +13,8 @@ seed, the player at home on even match indices and away on odd ones, and
   are both still (horizontal speeds below ``STILL_SPEED`` = 0.2 m/s, about 4 % of a
   BoxHead's top speed) in a stretch lasting at least ``STILL_SECONDS`` = 1 s (shorter
   pauses are turns and restarts, not stalls), averaged over the team's players, with its
-  95 % interval; the mean longest stall and the mean longest stretch of the ball lying
-  still (s);
+  95 % interval (clipped to [0, 1]); the mean longest stall and the mean longest stretch
+  of the ball lying still (s);
 * the time of the first goal (either side; median over the matches that had one).
 
 Seeds: match ``k`` resets the env with ``seeds[k]``; the player's policies are seeded
@@ -214,7 +214,8 @@ def summarise(records: Sequence[MatchRecord]) -> dict[str, Any]:
         "goals_for": int(sum(r.goals_for for r in records)),
         "goals_against": int(sum(r.goals_against for r in records)),
         "goalless": int(sum(r.goals_for + r.goals_against == 0 for r in records)),
-        "stall_share": stall, "stall_ci95_low": stall_low, "stall_ci95_high": stall_high,
+        "stall_share": stall, "stall_ci95_low": max(0.0, stall_low),
+        "stall_ci95_high": min(1.0, stall_high),
         "longest_stall_s": float(np.mean([r.longest_stall for r in records])),
         "longest_ball_still_s": float(np.mean([r.longest_ball_still for r in records])),
         "first_goal_median_s": float(np.median(first)) if first else None,
