@@ -24,6 +24,7 @@ others or on ``jobs`` (the worker processes a series is split over).
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -149,12 +150,9 @@ def play_series(player: str, opponent: str, seeds: Sequence[int], env: Any,
 
 def _play_chunk(player: str, opponent: str, seeds: list[tuple[int, int]], team_size: int,
                 walker: str, seconds: float) -> list[MatchRecord]:
-    try:  # one thread per process (policy files act in NumPy; torch may be absent)
-        import torch
-
-        torch.set_num_threads(1)
-    except ImportError:
-        pass
+    torch = sys.modules.get("torch")  # policy files act in NumPy; torch only if loaded
+    if torch is not None:
+        torch.set_num_threads(1)  # one thread per process
     env = make_env(team_size, walker, seconds)
     try:
         return play_series(player, opponent, seeds, env)
