@@ -7,7 +7,13 @@ package ships (``league_boxhead``, BoxHead 1v1) and frozen snapshots of earlier 
 exported policy files (contract 4). Each evaluator is registered in the pool
 by name with a *spec*: a name or file that ``football_env.policies.resolve_policy`` loads
 (files act in NumPy, without torch). In the NPMP latent action space (humanoid Stage 3)
-``random`` draws latents from N(0, I) (:class:`GaussianLatentRandom`).
+``random`` draws latents from N(0, I) (:class:`GaussianLatentRandom`). A comma-separated
+spec is a line-up, one evaluator per player (:class:`LineupTeam`).
+
+The bots are fixed players, not fixed code: since issue 29 they get unstuck (back off and
+come again when blocked) and slow down later near their targets, so they are stronger
+anchors than before; Elo and goal differences measured against them before that change
+(docs/league.md, the runs up to the thirteenth) are not comparable with later ones.
 """
 
 from __future__ import annotations
