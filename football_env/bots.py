@@ -21,9 +21,11 @@ extends the leg (the BoxHead jumps).
 Every bot gets unstuck (:class:`Bot`): when it has been driving or turning without moving
 for ``STUCK_SECONDS`` (pressed against another player, or pinning the ball against a line
 or in a corner), or has stood beside a ball nobody moves for ``IDLE_BALL_SECONDS``, it backs
-off turning to one side and drives off sideways for ``ESCAPE_SECONDS``, then comes at the
-ball again from the new angle. The side is drawn from the bot's own seeded generator, so
-two mirrored bots locked together part, and a bot is deterministic given its seed.
+off turning to one side and kicking (the leg's push frees a bot wedged against a player at
+the hoardings, where reversing alone does not), drives off sideways, ``ESCAPE_SECONDS`` in
+all, then comes at the ball again from the new angle. The side is drawn from the bot's own
+seeded generator, so two mirrored bots locked together part, and a bot is deterministic
+given its seed.
 """
 
 from __future__ import annotations
@@ -69,8 +71,8 @@ STUCK_SECONDS = 1.0
 #: bot changes its approach.
 IDLE_BALL_SECONDS = 2.0
 IDLE_BALL_DISTANCE = 2.5
-#: Length (s) of the manoeuvre: the first ``BACK_OFF_SHARE`` of it reversing while turning,
-#: the rest driving off at right angles to the ball's direction.
+#: Length (s) of the manoeuvre: the first ``BACK_OFF_SHARE`` of it reversing while turning
+#: and kicking, the rest driving off at right angles to the ball's direction.
 ESCAPE_SECONDS = 1.2
 BACK_OFF_SHARE = 0.4
 
@@ -266,10 +268,11 @@ class Bot:
             self._escapes += 1
 
     def _escape(self, view: View) -> np.ndarray:
-        """Back off turning towards ``_side``, then drive off at right angles to the ball."""
+        """Back off turning towards ``_side`` and kicking, then drive off at right angles to
+        the ball."""
         self._escape_left -= 1
         if self._escape_left >= _steps(ESCAPE_SECONDS * (1.0 - BACK_OFF_SHARE)):
-            return np.array([0.8, -0.8 * self._side, -1.0])  # reverse, turning
+            return np.array([0.8, -0.8 * self._side, 1.0])  # reverse, turning, kicking
         away = _unit(view.ball)
         sideways = self._side * np.array([-away[1], away[0]])
         return drive_to(2.0 * sideways, view.yaw_rate)

@@ -103,6 +103,7 @@ def test_a_bot_driving_without_moving_backs_off_and_comes_again():
     assert chaser.escapes == 1  # from the next step on it changes its approach
     escape = [chaser(blocked) for _ in range(bots._steps(bots.ESCAPE_SECONDS))]
     assert escape[0][0] > 0 and abs(escape[0][1]) > 0.5  # reverse, turning
+    assert escape[0][2] > 0 and escape[-1][2] < 0  # kicking while it backs off
     assert chaser(blocked)[0] < 0  # the approach again
     # deterministic given the seed: the same side after a reset, both sides over seeds
     sides = set()
