@@ -19,6 +19,21 @@ from pathlib import Path
 from football_env.cli import DefaultsHelpFormatter
 
 
+def add_replay_arguments(p: argparse.ArgumentParser, whose: str = "") -> None:
+    """``--replay-ratio`` and ``--loop``, for every command that trains with MPO (``whose``:
+    e.g. "experts' " when the command trains several learners)."""
+    p.add_argument("--replay-ratio", type=float, default=None,
+                   help=f"{whose}sampled transitions per env step (MPOConfig.replay_ratio, "
+                        "Acme's samples_per_insert in transitions; the presets' batch 32 x 5 "
+                        "steps = 160 is one update per env step; Acme MPO's default is 32). "
+                        "Default: the preset's (160)")
+    p.add_argument("--loop", choices=("sync", "parallel"), default="sync",
+                   help="sync: acting and learning in turn in one process (exact, seeded); "
+                        "parallel: the learner in its own process (baselines.mpo.parallel), "
+                        "which pays where acting costs about as much as learning (low replay "
+                        "ratio, free cores)")
+
+
 def _parser(default_env: str) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m baselines.mpo", description=__doc__,
                                 formatter_class=DefaultsHelpFormatter)
@@ -28,15 +43,7 @@ def _parser(default_env: str) -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=1,
                    help="envs acting in lock-step in one vector env (this suite's ids step "
                         "them in native threads)")
-    p.add_argument("--replay-ratio", type=float, default=None,
-                   help="sampled transitions per env step (Acme's samples_per_insert in "
-                        "transitions; the preset's batch 32 x 5 steps = 160 is one update per "
-                        "env step; Acme MPO's default is 32). Default: the preset's (160)")
-    p.add_argument("--loop", choices=("sync", "parallel"), default="sync",
-                   help="sync: acting and learning in turn in one process (exact, seeded); "
-                        "parallel: the learner in its own process (baselines.mpo.parallel), "
-                        "which pays where acting costs about as much as learning (low replay "
-                        "ratio, free cores)")
+    add_replay_arguments(p)
     p.add_argument("--lstm", action="store_true",
                    help="LSTM policy and critic trained on sequences with burn-in")
     p.add_argument("--checkpoint-dir", default=None,

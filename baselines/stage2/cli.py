@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
+from baselines.mpo.cli import add_replay_arguments
 from baselines.stage2.config import DRILL_IDS, PRESETS
 
 
@@ -50,13 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gradient steps per distillation seed")
     p.add_argument("--distill-episodes", type=int, default=None,
                    help="expert episodes collected for distillation")
-    p.add_argument("--replay-ratio", type=float, default=None,
-                   help="experts' sampled transitions per env step (MPOConfig.replay_ratio; "
-                        "None: the preset's, 160 = one update per env step for the default "
-                        "batch of 32 x 5 steps; Acme MPO's default is 32)")
-    p.add_argument("--loop", choices=("sync", "parallel"), default="sync",
-                   help="sync: each expert acts and learns in turn (exact, seeded); parallel: "
-                        "its learner in its own process (baselines.mpo.parallel)")
+    add_replay_arguments(p, "experts' ")
     p.add_argument("--seed", type=int, default=0, help="seed of the populations and experts")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p

@@ -94,15 +94,16 @@ def test_parallel_env_goes_on_as_if_a_rejected_reset_never_happened(parallel_ref
     _same(_parallel_run(PARALLEL_FAILURES[case]), parallel_reference)
 
 
-def _single_run(failed_call=None):
-    env = gym.make("HumanoidFootball-v0", **KWARGS)
+def _gym_run(env, failed_call=None, steps: int = 11, fail_at: int = 4, reset_at: int = 8):
+    """Observations and rewards of a seeded run of a Gymnasium ``env`` that sees
+    ``failed_call`` at step ``fail_at`` and a plain reset at ``reset_at``."""
     rng = np.random.default_rng(7)
     obs, _ = env.reset(seed=0)
     out = [obs]
-    for k in range(11):
-        if k == 4 and failed_call is not None:
+    for k in range(steps):
+        if k == fail_at and failed_call is not None:
             failed_call(env)
-        if k == 8:
+        if k == reset_at:
             obs, _ = env.reset()
         else:
             obs, reward, *_ = env.step(rng.uniform(-1, 1, env.action_space.shape))
@@ -110,6 +111,10 @@ def _single_run(failed_call=None):
         out.append(obs)
     env.close()
     return out
+
+
+def _single_run(failed_call=None):
+    return _gym_run(gym.make("HumanoidFootball-v0", **KWARGS), failed_call)
 
 
 @pytest.mark.parametrize("case", ["ball NaN", "ball outside the field, seeded", "seed -1",
@@ -143,21 +148,8 @@ def test_aec_env_rejects_a_bad_action_when_given_and_goes_on(bad):
 
 
 def _drill_run(failed_call=None):
-    env = drills.ShootEnv(time_limit=3.0)
-    rng = np.random.default_rng(7)
-    obs, _ = env.reset(seed=0)
-    out = [obs]
-    for k in range(8):
-        if k == 3 and failed_call is not None:
-            failed_call(env)
-        if k == 6:
-            obs, _ = env.reset()
-        else:
-            obs, reward, *_ = env.step(rng.uniform(-1, 1, env.action_space.shape))
-            out.append(reward)
-        out.append(obs)
-    env.close()
-    return out
+    return _gym_run(drills.ShootEnv(time_limit=3.0), failed_call, steps=8, fail_at=3,
+                    reset_at=6)
 
 
 @pytest.mark.parametrize("kwargs, error, match", [

@@ -59,6 +59,19 @@ def one_line_error(result: str, path: Path | str, *problems: str) -> None:
         assert problem in result, result
 
 
+def all_one_line_errors(results: dict[str, str],
+                        expected: dict[str, tuple[Path | str, str]]) -> None:
+    """Every case's result is its one-line error (``expected[case]``: file, problem); all
+    failures reported at once."""
+    failures = []
+    for case, (path, problem) in expected.items():
+        try:
+            one_line_error(results[case], path, problem)
+        except AssertionError as error:
+            failures.append(f"{case}: {error}")
+    assert not failures, "\n".join(failures)
+
+
 def tree(folder: Path) -> dict[str, tuple[int, int]]:
     """(size, mtime_ns) of every file under ``folder`` (links not followed)."""
     return {str(p.relative_to(folder)): (p.lstat().st_size, p.lstat().st_mtime_ns)

@@ -11,7 +11,7 @@ import zlib
 import numpy as np
 import pytest
 
-from tests.security.capped import CAP_MB, one_line_error, run_capped
+from tests.security.capped import CAP_MB, all_one_line_errors, run_capped
 
 SETUP = """
 from baselines.analysis.recording import load_recording
@@ -201,11 +201,5 @@ def test_crafted_mocap_and_recording_files(tmp_path, bomb):
                                                   "(first at step 0)"),
     }
     assert set(results) == set(expected)
-    failures = []
-    for case, (path, problem) in expected.items():
-        try:
-            one_line_error(results[case], path, problem)
-        except AssertionError as error:
-            failures.append(f"{case}: {error}")
-    assert not failures, "\n".join(failures)
+    all_one_line_errors(results, expected)
     assert CAP_MB <= 256  # the bomb (1.6 GB) and the declared dataset (83 GiB) stayed unread

@@ -10,7 +10,7 @@ import shutil
 import numpy as np
 import pytest
 
-from tests.security.capped import one_line_error, run_capped, tree
+from tests.security.capped import all_one_line_errors, run_capped, tree
 
 torch = pytest.importorskip("torch")
 
@@ -143,13 +143,7 @@ def test_crafted_stage3_workdirs(tmp_path):
                                              "'agent_0.1.pt' leads outside")
     before = tree(tmp_path)
     results = run_capped(cases, SETUP)
-    failures = []
-    for case, (path, problem) in expected.items():
-        try:
-            one_line_error(results[case], path, problem)
-        except AssertionError as error:
-            failures.append(f"{case}: {error}")
-    assert not failures, "\n".join(failures)
+    all_one_line_errors(results, expected)
     assert tree(tmp_path) == before  # nothing written, moved or deleted, in or out
     assert all((victim / n).read_bytes() == b"precious" for n in ("x.pt", "x.safetensors"))
 
