@@ -61,8 +61,6 @@ FIELD_MARGIN = 0.7
 #: 15 with 1.5).
 APPROACH = 1.5
 
-#: Control step (s) the bots count time in.
-STEP_SECONDS = CONTROL_TIMESTEP
 #: Forward speed (m/s) and yaw rate (rad/s) below which a bot counts as not moving.
 STUCK_SPEED = 0.3
 #: Seconds of driving or turning without moving after which a bot changes its approach.
@@ -216,7 +214,7 @@ BOTS: dict[str, Callable[[View], np.ndarray]] = {
 
 
 def _steps(seconds: float) -> int:
-    return max(1, int(round(seconds / STEP_SECONDS)))
+    return max(1, int(round(seconds / CONTROL_TIMESTEP)))  # bots count control steps
 
 
 class Bot:

@@ -128,6 +128,18 @@ MAX_NPZ_BYTES = 2 << 30
 _PLAIN_NAME = re.compile(r"[A-Za-z0-9_+-][A-Za-z0-9_.+-]{0,199}")
 
 
+def parse_json(text: str | bytes, where: str | os.PathLike[str], what: str = "JSON file") -> Any:
+    """The JSON value of ``text`` (read from ``where``); a ``ValueError`` naming ``where`` when
+    it is not UTF-8 JSON (truncated, malformed) or nested too deep."""
+    try:
+        return json.loads(text)
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{where}: not a readable {what} ({type(error).__name__}: "
+                         f"{error})") from None
+    except RecursionError:
+        raise ValueError(f"{where}: {what} is nested too deeply to read") from None
+
+
 def read_json(path: str | os.PathLike[str], max_bytes: int = MAX_JSON_BYTES,
               what: str = "JSON file") -> Any:
     """The JSON value in ``path``; a ``ValueError`` naming the file when it is missing,
@@ -138,14 +150,13 @@ def read_json(path: str | os.PathLike[str], max_bytes: int = MAX_JSON_BYTES,
         if size > max_bytes:
             raise ValueError(f"{path}: {what} of {size} bytes is larger than the "
                              f"{max_bytes}-byte limit")
-        return json.loads(path.read_bytes())
+        data = path.read_bytes()
     except FileNotFoundError:
         raise ValueError(f"{path}: {what} not found") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+    except OSError as error:
         raise ValueError(f"{path}: not a readable {what} ({type(error).__name__}: "
                          f"{error})") from None
-    except RecursionError:
-        raise ValueError(f"{path}: {what} is nested too deeply to read") from None
+    return parse_json(data, path, what)
 
 
 @contextlib.contextmanager

@@ -8,7 +8,6 @@ attention, a single-layer LSTM (PyTorch gate order i, f, g, o) and the Gaussian 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -337,23 +336,16 @@ class NumpyPolicy:
 
 # ----------------------------------------------------------------------------- loading
 def _read_metadata(json_path: Path, header: Mapping[str, str] | None, where: str) -> dict:
+    from baselines.common.files import parse_json, read_json
     from baselines.policy.validation import MAX_METADATA_BYTES
 
     if json_path.exists():
-        if json_path.stat().st_size > MAX_METADATA_BYTES:
-            raise ValueError(f"{json_path}: {json_path.stat().st_size} bytes of metadata, more "
-                             f"than the {MAX_METADATA_BYTES} a policy file may have")
-        text = json_path.read_text()
+        meta = read_json(json_path, MAX_METADATA_BYTES, "policy metadata")
     elif header and POLICY_FORMAT in header:
-        text = header[POLICY_FORMAT]
+        meta = parse_json(header[POLICY_FORMAT], where, "policy metadata")
     else:
         raise FileNotFoundError(f"{where}: metadata {json_path.name} not found (and none in "
                                 "the safetensors header)")
-    try:
-        meta = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as error:
-        raise ValueError(f"{where}: metadata is not valid JSON ({type(error).__name__})"
-                         ) from error
     found = meta.get("format") if isinstance(meta, dict) else None
     if found != POLICY_FORMAT:
         raise ValueError(f"{where}: format {found!r}, expected {POLICY_FORMAT!r}")
