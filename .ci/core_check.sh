@@ -5,13 +5,7 @@
 # extra is missing ends in one line naming the extra instead of a traceback.
 # Usage: .ci/core_check.sh [python]
 set -euo pipefail
-repo="$(cd "$(dirname "$0")/.." && pwd)"
-python="${1:-python}"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
-
-mkdir "$work/src"
-tar -C "$repo" --exclude=./.git --exclude=./build --exclude=./runs -cf - . | tar -C "$work/src" -xf -
+source "$(dirname "$0")/checkout_copy.sh"  # repo, python, work/src
 "$python" -m venv "$work/venv"
 py="$work/venv/bin/python"
 "$py" -m pip install -q "$work/src"

@@ -4,14 +4,7 @@
 # Usage: .ci/wheel_check.sh [python]   (uses the given interpreter's site-packages for the
 # dependencies: the venv is made with --system-site-packages; nothing is downloaded).
 set -euo pipefail
-repo="$(cd "$(dirname "$0")/.." && pwd)"
-python="${1:-python}"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
-
-# build from a copy so that setuptools' build/ and *.egg-info stay out of the checkout
-mkdir "$work/src"
-tar -C "$repo" --exclude=./.git --exclude=./build --exclude=./runs -cf - . | tar -C "$work/src" -xf -
+source "$(dirname "$0")/checkout_copy.sh"  # repo, python, work/src
 "$python" -m pip wheel "$work/src" --no-deps --no-build-isolation -q -w "$work/dist"
 "$python" -m venv --system-site-packages "$work/venv"
 "$work/venv/bin/python" -m pip install -q --no-deps --no-index --force-reinstall \
