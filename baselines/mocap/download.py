@@ -32,21 +32,39 @@ CMU_BASE_URL = "http://mocap.cs.cmu.edu/subjects"
 ATTRIBUTION = ("The data used in this project was obtained from mocap.cs.cmu.edu.\n"
                "The database was created with funding from NSF EIA-0196217.\n")
 
-#: Football-relevant trials and their descriptions in the CMU index: walks, runs, turns,
-#: kicks and get-ups (subjects also in MoCapAct's / CoMic's CMU sets: 2, 7, 8, 10, 11, 16,
-#: 35, 69, 140).
+#: The football set: 104 trials (298 s) and their descriptions in the CMU index: walks, veers
+#: and 90-degree turns, runs and jogs, slow walks that stop, jumps, soccer kicks and a get-up
+#: (subjects 02, 07, 09, 10, 11, 16, 35, 69, 140, 143). The shipped decoder (``wrappers/data``)
+#: was trained on ``baselines.stage1.config.FOOTBALL_RECIPE_CLIPS``, 54 of them;
+#: ``download --list football`` fetches all of them.
 FOOTBALL_CLIPS: dict[str, str] = {
-    "02_01": "walk", "02_02": "walk", "07_01": "walk", "08_01": "walk", "16_15": "walk",
-    "35_01": "walk", "69_01": "walk forward",
-    "02_03": "run/jog", "16_35": "run/jog", "16_57": "run/jog, sudden stop",
-    "16_11": "walk, veer left", "16_13": "walk, veer right",
-    "16_17": "walk, 90-degree left turn", "16_19": "walk, 90-degree right turn",
-    "16_39": "run/jog, veer right", "69_16": "turn in place",
-    "69_20": "walk forward, 90 degree right turn", "69_24": "walk forward, 90 degree left turn",
-    "10_01": "kick soccer ball", "10_02": "kick soccer ball", "10_03": "kick soccer ball",
-    "10_05": "kick soccer ball", "10_06": "kick soccer ball", "11_01": "kick soccer ball",
-    "140_01": "getting up from ground", "140_02": "getting up from ground",
-    "140_03": "getting up from ground", "140_04": "getting up from ground",
+    "02_01": "walk", "02_02": "walk", "02_03": "run/jog", "07_01": "walk", "07_02": "walk",
+    "07_03": "walk", "07_04": "slow walk", "07_05": "slow walk", "07_06": "walk", "07_07": "walk",
+    "07_08": "walk", "07_09": "walk", "07_10": "walk", "07_11": "walk", "07_12": "brisk walk",
+    "09_01": "run", "09_02": "run", "09_03": "run", "09_04": "run", "09_05": "run",
+    "09_06": "run", "09_07": "run", "09_08": "run", "09_09": "run", "09_10": "run",
+    "09_11": "run", "10_01": "kick soccer ball", "10_02": "kick soccer ball",
+    "10_03": "kick soccer ball", "10_04": "walk", "10_05": "kick soccer ball",
+    "10_06": "kick soccer ball", "11_01": "kick soccer ball", "16_01": "jump", "16_02": "jump",
+    "16_11": "walk, veer left", "16_12": "walk, veer left", "16_13": "walk, veer right",
+    "16_14": "walk, veer right", "16_15": "walk", "16_16": "walk",
+    "16_17": "walk, 90-degree left turn", "16_18": "walk, 90-degree left turn",
+    "16_19": "walk, 90-degree right turn", "16_20": "walk, 90-degree right turn", "16_21": "walk",
+    "16_22": "walk", "16_23": "walk, veer left", "16_24": "walk, veer left",
+    "16_25": "walk, veer right", "16_26": "walk, veer right",
+    "16_27": "walk, 90-degree left turn", "16_28": "walk, 90-degree left turn",
+    "16_29": "walk, 90-degree right turn", "16_30": "walk, 90-degree right turn", "16_31": "walk",
+    "16_32": "walk", "16_33": "slow walk, stop", "16_34": "slow walk, stop", "16_35": "run/jog",
+    "16_36": "run/jog", "16_45": "run/jog", "16_46": "run/jog", "16_47": "walk", "16_55": "run",
+    "16_56": "run/jog", "16_58": "walk", "35_01": "walk", "35_02": "walk", "35_03": "walk",
+    "35_04": "walk", "35_05": "walk", "35_06": "walk", "35_07": "walk", "35_08": "walk",
+    "35_09": "walk", "35_10": "walk", "35_11": "walk", "35_12": "walk", "35_13": "walk",
+    "35_14": "walk", "35_15": "walk", "35_16": "walk", "35_17": "run/jog", "35_18": "run/jog",
+    "35_19": "run/jog", "35_20": "run/jog", "35_21": "run/jog", "35_22": "run/jog",
+    "35_23": "run/jog", "35_24": "run/jog", "35_25": "run/jog", "35_26": "run/jog",
+    "35_28": "walk", "35_29": "walk", "35_30": "walk", "35_31": "walk", "35_32": "walk",
+    "35_33": "walk", "35_34": "walk", "69_01": "walk forward", "140_03": "get up laying on side",
+    "143_01": "run", "143_42": "run",
 }
 #: Named clip lists of ``--list``; ``dev``: the clips the project's tests use; ``tiny``: the two
 #: ``--tiny`` trains on (the package ships them, ``baselines.mocap.paths.SHIPPED_CLIPS``).

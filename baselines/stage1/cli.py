@@ -184,7 +184,7 @@ def cmd_evaluate(args, cfg: Stage1Config, workdir: Path) -> None:
         print(f"{r['snippet']:12s} {split:8s} {r['expert_fraction']:7.2f} {r['npmp_fraction']:7.2f}"
               f" {r['hold_fraction']:7.2f}  ({r['expert_reward']:.3f}; {r['npmp_reward']:.3f};"
               f" {r['hold_reward']:.3f})")
-    random = compare_random(snippets, cfg, workdir / "npmp" / "decoder.safetensors")
+    random = compare_random(cfg, workdir / "npmp" / "decoder.safetensors")
     evaluation = {"tracking": rows, "random": random,
                   "weights_sha256": weights_sha256(workdir / "npmp" / "decoder.safetensors")}
     summary = evaluation_summary(evaluation)

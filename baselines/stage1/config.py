@@ -9,10 +9,23 @@ MoCapAct / Merel et al. (2019) and is marked as such in docs/stage1.md.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 from baselines.mocap.paths import SHIPPED_CLIPS
 from baselines.npmp.config import NPMPConfig
+
+#: The clips of the ``football`` preset (the shipped decoder, v2): every other trial of the
+#: 104-trial football set (``baselines.mocap.download.FOOTBALL_CLIPS``) in name order, plus
+#: 69_01 (a long forward walk) and the get-up 140_03: 54 trials, 89 snippets of at most 2.5 s
+#: (walks, veers, turns, runs, jumps, kicks, a get-up).
+FOOTBALL_RECIPE_CLIPS: tuple[str, ...] = (
+    "02_01", "02_03", "07_02", "07_04", "07_06", "07_08", "07_10", "07_12", "09_02", "09_04",
+    "09_06", "09_08", "09_10", "10_01", "10_03", "10_05", "11_01", "143_01", "16_01", "16_11",
+    "16_13", "16_15", "16_17", "16_19", "16_21", "16_23", "16_25", "16_27", "16_29", "16_31",
+    "16_33", "16_35", "16_45", "16_47", "16_56", "35_01", "35_03", "35_05", "35_07", "35_09",
+    "35_11", "35_13", "35_15", "35_17", "35_19", "35_21", "35_23", "35_25", "35_28", "35_30",
+    "35_32", "35_34", "69_01", "140_03",
+)
 
 
 @dataclass
@@ -160,4 +173,23 @@ def recipe() -> Stage1Config:
     )
 
 
-PRESETS = {"paper": paper, "recipe": recipe, "small": small, "tiny": tiny}
+def football() -> Stage1Config:
+    """The shipped decoder's recipe (v2, issue 32): the recipe's settings on 54 trials of the
+    football set (``FOOTBALL_RECIPE_CLIPS``, 89 snippets), in one working session on 2 CPUs.
+
+    The recipe over all 104 trials (170 snippets) would take ~8 h of experts on 2 cores; half the
+    trials keep every motion type. Experts get 24,576 PPO steps (12 rollouts of 4 x 512; the
+    recipe: 61,440): on snippets of at most 2.5 s most experts stop early at the 0.95 bar
+    (``stop_at_fraction``). NPMP: 20 k steps, one DAgger round, 10 k more (recipe: 30 k + 15 k),
+    since the data are 4x the recipe's. Measured in docs/stage1.md ("Motor prior v2").
+    """
+    cfg = recipe()
+    cfg.data = replace(cfg.data, clips=FOOTBALL_RECIPE_CLIPS)
+    cfg.track = replace(cfg.track, timesteps=24_576)
+    cfg.rollout = replace(cfg.rollout, dagger_distill_steps=10_000)
+    cfg.npmp = replace(cfg.npmp, steps=20_000)
+    return cfg
+
+
+PRESETS = {"paper": paper, "recipe": recipe, "football": football, "small": small,
+           "tiny": tiny}

@@ -6,9 +6,9 @@
    pose (the controls of the next reference pose, i.e. the expert's zero residual):
    fraction tracked before the termination error exceeds its threshold, mean CoMic
    reward per step.
-2. Random latents vs random joints: from a standing reference pose, AR(1)
-   latents z_t = alpha z_{t-1} + sqrt(1 - alpha^2) eps through the exported
-   decoder, against uniform random controls; time upright (root above
+2. Random latents vs random joints (issue 32's protocol): from football kick-offs (1v1
+   humanoid football, 10 s), AR(1) latents z_t = alpha z_{t-1} + sqrt(1 - alpha^2) eps
+   through the exported decoder, against uniform random controls; time upright (root above
    ``UPRIGHT_HEIGHT``) and distance travelled while upright.
 """
 
@@ -128,25 +128,63 @@ def standing_env(snippets: list[Clip], cfg: Stage1Config):
                        min_steps=1)
 
 
-def compare_random(snippets: list[Clip], cfg: Stage1Config, decoder_path: str | Path) -> dict:
-    """Random AR(1) latents through the decoder vs random joint actions (mean over episodes).
+def compare_random(cfg: Stage1Config, decoder_path: str | Path) -> dict:
+    """Random AR(1) latents through the decoder vs random joint actions from a football
+    kick-off (means over players and episodes).
 
-    Each uses its own RNG seeded from ``(cfg.seed, 1)`` / ``(cfg.seed, 2)``.
+    ``cfg.eval.random_episodes`` kick-offs of 1v1 humanoid football (``football_env``,
+    reset seeds ``cfg.seed + k``), each as long as ``cfg.eval.max_steps`` control steps: every
+    player acts by the policy from its own kick-off pose, and counts its steps until its root
+    first drops below :func:`upright_height` and its horizontal distance travelled by then.
+    Latents and joints use their own RNGs, ``(cfg.seed, 1)`` / ``(cfg.seed, 2)``, so the
+    random-joint baseline does not depend on the decoder.
     """
-    env = standing_env(snippets, cfg)
-    standing = env.clips
+    import football_env
+
     decoder = NPMPDecoder.load(decoder_path)
-    # Independent streams: the random-joint baseline must not depend on the decoder.
+    env = football_env.parallel_env(team_size=1, walker_version=cfg.walker_version,
+                                    control_timestep=cfg.control_timestep,
+                                    time_limit=cfg.eval.max_steps * cfg.control_timestep)
     latent_rng, joint_rng = (np.random.default_rng([cfg.seed, k]) for k in (1, 2))
     out = {}
-    for name, policy in (("random_latents", random_latent_policy(decoder, latent_rng)),
-                         ("random_joints", lambda obs: joint_rng.uniform(-1, 1, 56))):
-        runs = [free_run(env, policy, cfg.eval.max_steps, k % len(standing))
-                for k in range(cfg.eval.random_episodes)]
+    for name, make_policy in (
+            ("random_latents", lambda: random_latent_policy(decoder, latent_rng)),
+            ("random_joints", lambda: lambda obs: joint_rng.uniform(-1, 1, 56))):
+        runs = [run for k in range(cfg.eval.random_episodes)
+                for run in kickoff_free_run(env, make_policy, cfg.seed + k, cfg.eval.max_steps)]
         steps, dist = np.mean(runs, axis=0)
         out[name] = {"upright_seconds": float(steps * cfg.control_timestep),
-                     "distance_m": float(dist)}
+                     "distance_m": float(dist), "players": len(runs)}
+    env.close()
     return out
+
+
+def kickoff_free_run(env, make_policy, seed: int, max_steps: int) -> list[tuple[int, float]]:
+    """(steps upright, distance (m) travelled while upright) of every player of ``env`` (a
+    humanoid ``football_env`` parallel env), each acting by its own ``make_policy()`` from the
+    kick-off of ``env.reset(seed=seed)``; a player is down from its root's first drop below
+    :func:`upright_height`."""
+    obs, _ = env.reset(seed=seed)
+    scene = env.unwrapped.game.scene
+    agents = list(env.possible_agents)
+    policies = {a: make_policy() for a in agents}
+    start = scene.data.xpos[scene.root_body, :2].copy()
+    down = upright_height(scene.walker_version)
+    steps = np.zeros(len(agents), dtype=int)
+    fallen_at = start.copy()
+    upright = np.ones(len(agents), dtype=bool)
+    for _ in range(max_steps):
+        obs, _, terminated, truncated, _ = env.step({a: policies[a](obs[a]) for a in agents})
+        root = scene.data.xpos[scene.root_body]
+        falls = upright & (root[:, 2] < down)
+        fallen_at[falls] = root[falls, :2]
+        upright &= ~falls
+        steps += upright
+        if not upright.any() or any(terminated.values()) or any(truncated.values()):
+            break
+    fallen_at[upright] = scene.data.xpos[scene.root_body[upright], :2]
+    distance = np.linalg.norm(fallen_at - start, axis=1)
+    return [(int(n), float(d)) for n, d in zip(steps, distance)]
 
 
 def evaluation_summary(evaluation: dict) -> dict:

@@ -154,6 +154,16 @@ def test_urls_and_lists():
     assert {"10_01", "11_01", "140_03", "16_17", "02_03"} <= set(CLIP_LISTS["football"])
 
 
+def test_football_list_names_what_the_shipped_decoder_needs():
+    """``download --list football`` fetches every trial the shipped decoder's preset converts."""
+    from baselines.stage1.config import FOOTBALL_RECIPE_CLIPS, football
+
+    assert football().data.clips == FOOTBALL_RECIPE_CLIPS
+    assert set(FOOTBALL_RECIPE_CLIPS) <= set(CLIP_LISTS["football"])
+    assert len(CLIP_LISTS["football"]) == 104 and set(CLIP_LISTS["dev"]) <= set(
+        CLIP_LISTS["football"])
+
+
 def test_no_clips_says_how_to_get_them(tmp_path, monkeypatch):
     """A folder the user named (here ``$HUMANOID_FOOTBALL_MOCAP``) is used as it is: without
     the clips the run stops, naming the clips it needs."""

@@ -1,4 +1,5 @@
-"""Stage 1 evaluation: the random-joint baseline does not depend on the decoder."""
+"""Stage 1 evaluation: the random-joint baseline (from football kick-offs) does not depend on
+the decoder."""
 
 from __future__ import annotations
 
@@ -36,10 +37,11 @@ def test_random_joint_baseline_is_independent_of_the_decoder(kin, tmp_path):
     cfg = tiny()
     cfg.eval = replace(cfg.eval, random_episodes=2, max_steps=15)
     env = TrackingEnv(snippets, walker_version=cfg.walker_version, min_steps=1)
-    small = compare_random(snippets, cfg, _decoder(tmp_path, env, 4, "small"))
-    large = compare_random(snippets, cfg, _decoder(tmp_path, env, 60, "large"))
+    small = compare_random(cfg, _decoder(tmp_path, env, 4, "small"))
+    large = compare_random(cfg, _decoder(tmp_path, env, 60, "large"))
     assert small["random_joints"] == large["random_joints"]
     assert small["random_latents"] != large["random_latents"]
+    assert small["random_joints"]["players"] == 2 * cfg.eval.random_episodes  # 1v1 kick-offs
 
 
 def test_evaluation_picture_needs_only_the_json(tmp_path):
