@@ -14,17 +14,15 @@ from dataclasses import asdict, dataclass, field, replace
 from baselines.mocap.paths import SHIPPED_CLIPS
 from baselines.npmp.config import NPMPConfig
 
-#: The clips of the ``football`` preset (the shipped decoder, v2): every other trial of the
-#: 104-trial football set (``baselines.mocap.download.FOOTBALL_CLIPS``) in name order, plus
-#: 69_01 (a long forward walk) and the get-up 140_03: 54 trials, 89 snippets of at most 2.5 s
-#: (walks, veers, turns, runs, jumps, kicks, a get-up).
+#: The clips of the ``football`` preset (the shipped decoder, v2): 31 of the football set's 104
+#: trials (``baselines.mocap.download.FOOTBALL_CLIPS``), 53 snippets of at most 2.5 s: walks
+#: (02, 07, 16, 35, 69), slow and brisk walks, veers and 90-degree turns both ways (16), runs and
+#: jogs (02, 09, 16, 35, 143), two soccer kicks (10_01, 11_01) and the get-up 140_03.
 FOOTBALL_RECIPE_CLIPS: tuple[str, ...] = (
     "02_01", "02_03", "07_02", "07_04", "07_06", "07_08", "07_10", "07_12", "09_02", "09_04",
-    "09_06", "09_08", "09_10", "10_01", "10_03", "10_05", "11_01", "143_01", "16_01", "16_11",
-    "16_13", "16_15", "16_17", "16_19", "16_21", "16_23", "16_25", "16_27", "16_29", "16_31",
-    "16_33", "16_35", "16_45", "16_47", "16_56", "35_01", "35_03", "35_05", "35_07", "35_09",
-    "35_11", "35_13", "35_15", "35_17", "35_19", "35_21", "35_23", "35_25", "35_28", "35_30",
-    "35_32", "35_34", "69_01", "140_03",
+    "09_06", "09_08", "09_10", "10_01", "11_01", "140_03", "143_01", "16_11", "16_13", "16_17",
+    "16_19", "16_21", "16_35", "35_01", "35_05", "35_09", "35_13", "35_17", "35_21", "35_28",
+    "69_01",
 )
 
 
@@ -174,11 +172,11 @@ def recipe() -> Stage1Config:
 
 
 def football() -> Stage1Config:
-    """The shipped decoder's recipe (v2, issue 32): the recipe's settings on 54 trials of the
-    football set (``FOOTBALL_RECIPE_CLIPS``, 89 snippets), in one working session on 2 CPUs.
+    """The shipped decoder's recipe (v2, issue 32): the recipe's settings on 31 trials of the
+    football set (``FOOTBALL_RECIPE_CLIPS``, 53 snippets), in one working session on 2 CPUs.
 
-    The recipe over all 104 trials (170 snippets) would take ~8 h of experts on 2 cores; half the
-    trials keep every motion type. Experts get 24,576 PPO steps (12 rollouts of 4 x 512; the
+    The recipe over all 104 trials (170 snippets) would take ~8 h of experts on 2 cores; the 31
+    keep every motion type. Experts get 24,576 PPO steps (12 rollouts of 4 x 512; the
     recipe: 61,440): on snippets of at most 2.5 s most experts stop early at the 0.95 bar
     (``stop_at_fraction``). NPMP: 20 k steps, one DAgger round, 10 k more (recipe: 30 k + 15 k),
     since the data are 4x the recipe's. Measured in docs/stage1.md ("Motor prior v2").
