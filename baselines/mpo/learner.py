@@ -2,8 +2,9 @@
 
 Per update, on sequences ``[B, burn_in + T + 1]``:
 
-1. Burn-in (no gradient) warms every LSTM state from the stored actor state (policy) or zeros
-   (critics).
+1. Burn-in (no gradient) warms every LSTM state from the state stored with the sequence: the
+   actor's policy state and the critic torso's, which the actor unrolls too (R2D2; replays
+   without it start the critics from zeros).
 2. Policy evaluation: Retrace targets per reward channel from the target critic and target
    policy; squared-error loss summed over channels (appendix MPO "Policy Evaluation").
 3. Policy improvement: E-step on N actions sampled from the target policy, scored with
@@ -24,7 +25,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from baselines.mpo.actor import is_bounded
+from baselines.mpo.actor import CRITIC_TORSO, is_bounded
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.distributions import gaussian_log_prob
 from baselines.mpo.losses import DualVariables, masked_mean, mpo_policy_loss
@@ -98,8 +99,14 @@ class Learner:
         self.num_steps = 0
 
     def policy_state_dict(self) -> dict[str, torch.Tensor]:
-        """Parameters for ``Actor.load_policy``."""
-        return {k: v.detach().clone() for k, v in self.policy.state_dict().items()}
+        """Parameters for ``Actor.load_policy``: the policy's and, for recurrent networks, the
+        critic torso's (prefixed ``critic_torso.``), whose state the actor carries for the
+        replay (R2D2's stored state)."""
+        weights = {k: v.detach().clone() for k, v in self.policy.state_dict().items()}
+        if self.config.use_lstm:
+            weights.update({CRITIC_TORSO + k: v.detach().clone()
+                            for k, v in self.critic.torso.state_dict().items()})
+        return weights
 
     def step(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
         """One gradient update on a replay batch; returns scalar diagnostics."""
@@ -108,8 +115,13 @@ class Learner:
         obs = data["obs"]
         k, steps = cfg.burn_in, cfg.sequence_length
         bsz = data["action"].shape[1]
-        policy_state = tuple(data[f"state_{i}"] for i in range(len(self.policy.initial_state(1))))
-        critic_state = self.critic.initial_state(bsz)
+        n_policy = len(self.policy.initial_state(1))
+        policy_state = tuple(data[f"state_{i}"] for i in range(n_policy))
+        # The critic's stored state follows the policy's (Actor); replays written before the
+        # critic's state was stored start it from zeros.
+        n_critic = len(self.critic.initial_state(1))
+        critic_state = (tuple(data[f"state_{n_policy + i}"] for i in range(n_critic))
+                        if f"state_{n_policy}" in data else self.critic.initial_state(bsz))
 
         # 1. Burn-in.
         with torch.no_grad():

@@ -47,16 +47,12 @@ def collect(expert: Trainer, env: gym.Env, keys: Sequence[str], episodes: int,
         obs, _ = env.reset(seed=seed + e)
         state, done = actor.initial_state(1), False
         while not done:
-            batch = {k: torch.as_tensor(v[None, None], dtype=torch.float32)
-                     for k, v in obs.items()}
-            with torch.no_grad():
-                mean, std, next_state = actor.policy(batch, state)
+            out = actor.act({k: v[None] for k, v in obs.items()}, state)
             for k in keys:
                 obs_rows[k].append(np.asarray(obs[k], np.float32))
-            means.append(mean[0, 0].numpy())
-            stds.append(std[0, 0].numpy())
-            out = actor.act({k: v[None] for k, v in obs.items()}, state)
-            state = next_state
+            means.append(out.mean[0])
+            stds.append(out.std[0])
+            state = out.state
             obs, _, terminated, truncated, _ = env.step(out.env_action[0])
             done = terminated or truncated
     return DistillData({k: np.stack(v) for k, v in obs_rows.items()}, np.stack(means),

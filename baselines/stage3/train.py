@@ -504,6 +504,7 @@ class Stage3Run:
     def _freeze(self, name: str, rel: str, critic: bool = True) -> Path:
         """Exports agent ``name`` to ``workdir / rel`` as one agent file (``baselines.policy``):
         policy, (with ``critic``) its multi-channel critic, the decoder it acts through."""
+        from baselines.mpo.actor import policy_weights
         from baselines.mpo.networks import CriticNetwork
         from baselines.policy import export_policy
 
@@ -512,7 +513,7 @@ class Stage3Run:
         config = MPOConfig.from_dict(spec["config"])
         size, bounded = int(np.prod(self.action_space.shape)), is_bounded(self.action_space)
         policy = PolicyNetwork(self.observation_space, size, config, bounded=bounded)
-        policy.load_state_dict(spec["weights"])
+        policy.load_state_dict(policy_weights(spec["weights"]))
         critic_net = None
         if critic:
             critic_net = CriticNetwork(self.observation_space, size, config, bounded=bounded)
