@@ -25,7 +25,7 @@ from baselines.mpo.actor import Actor, is_bounded
 from baselines.mpo.config import MPOConfig, RewardChannel
 from baselines.mpo.learner import Learner
 from baselines.mpo.networks import PolicyNetwork
-from baselines.mpo.priors import PriorPolicy, normalised_prior_weights
+from baselines.mpo.priors import PriorPolicy
 from baselines.mpo.replay import SequenceAdder, SequenceReplay
 from baselines.mpo.train import extract_rewards, updates_due
 
@@ -82,17 +82,7 @@ class LeagueAgent:
         lambda and the optimisers' learning rates."""
         self.theta = dict(theta)
         self.config = configure(self.base_config, theta)
-        learner = self.learner
-        learner.config = self.config
-        learner.alphas = torch.tensor([c.alpha for c in self.config.channels])
-        learner.gammas = torch.tensor([c.gamma for c in self.config.channels])
-        if learner.priors:
-            learner.prior_weights = normalised_prior_weights(len(learner.priors),
-                                                             self.config.prior_weights)
-        for opt, lr in ((learner.policy_opt, self.config.policy_lr),
-                        (learner.critic_opt, self.config.critic_lr)):
-            for group in opt.param_groups:
-                group["lr"] = lr
+        self.learner.set_hyperparameters(self.config)
 
     def inherit(self, parent: LeagueAgent) -> None:
         """``(theta_j, theta^Q_j) <- (theta_l, theta^Q_l)``: copies the parent's networks,

@@ -97,6 +97,22 @@ class Learner:
         )
         self.num_steps = 0
 
+    def set_hyperparameters(self, config: MPOConfig) -> None:
+        """Applies the ``theta^h`` part of ``config`` (a PBT step): each channel's alpha and
+        gamma, the prior weights beta, lambda and the optimisers' learning rates. The
+        networks must match it (same channels, sizes); only these values may change."""
+        if [c.name for c in config.channels] != [c.name for c in self.config.channels]:
+            raise ValueError(f"reward channels {[c.name for c in config.channels]} differ from "
+                             f"the learner's {[c.name for c in self.config.channels]}")
+        self.config = config
+        self.alphas = torch.tensor([c.alpha for c in config.channels], dtype=torch.float32)
+        self.gammas = torch.tensor([c.gamma for c in config.channels], dtype=torch.float32)
+        if self.priors:
+            self.prior_weights = normalised_prior_weights(len(self.priors), config.prior_weights)
+        for opt, lr in ((self.policy_opt, config.policy_lr), (self.critic_opt, config.critic_lr)):
+            for group in opt.param_groups:
+                group["lr"] = lr
+
     def policy_state_dict(self) -> dict[str, torch.Tensor]:
         """Parameters for ``Actor.load_policy``."""
         return {k: v.detach().clone() for k, v in self.policy.state_dict().items()}

@@ -3,8 +3,9 @@
 Trains a population of MPO drill experts per drill through the Stage 1 decoder (``--decoder``,
 else the one shipped with the package, ``wrappers/data``), picks the
 best by fitness and distils it into ``DIR/priors/<drill>.safetensors`` (+ ``.json``).
-``--walker boxhead`` trains on BoxHead's raw actions (no decoder). Rerunning the same command
-resumes where it stopped.
+``--walker boxhead`` trains on BoxHead's raw actions (no decoder). The experts optimise the
+drill's shaping channels with PBT-evolved weights and discounts (``--channels env``: the env
+reward alone, the ablation). Rerunning the same command resumes where it stopped.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from baselines.mpo.cli import add_replay_arguments
-from baselines.stage2.config import DRILL_IDS, PRESETS
+from baselines.stage2.config import CHANNEL_MODES, DRILL_IDS, PRESETS
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,6 +38,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tiny", action="store_true",
                    help="shrink the preset to a smoke run: 2 members, 2 short rounds, tiny "
                         "networks (keeping recurrent experts recurrent)")
+    p.add_argument("--channels", choices=CHANNEL_MODES, default="paper",
+                   help="paper: the drill's shaping channels (appendix 'Shaping Rewards') as "
+                        "MPO reward channels, each channel's alpha and gamma evolved by PBT "
+                        "beside the learning rates; env: the drill's env reward alone, only "
+                        "the learning rates evolved (the ablation; Stage 2 before issue 32)")
     p.add_argument("--drills", nargs="+", choices=sorted(DRILL_IDS), default=None,
                    help="drills to run (default: all four)")
     p.add_argument("--population", type=int, default=None, help="members per drill")
@@ -59,10 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> dict:
     args = build_parser().parse_args(argv)
-    if args.tiny:
-        cfg = PRESETS["tiny"](args.preset, walker=args.walker, seed=args.seed)
-    else:
-        cfg = PRESETS[args.preset](walker=args.walker, seed=args.seed)
+    kw = dict(walker=args.walker, seed=args.seed, channels=args.channels)
+    cfg = PRESETS["tiny"](args.preset, **kw) if args.tiny else PRESETS[args.preset](**kw)
     if args.drills:
         cfg.drills = tuple(args.drills)
     pop = cfg.population

@@ -11,11 +11,12 @@ paper's budgets, LSTM experts) and ``tiny`` (the end-to-end smoke run, about a m
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from baselines.league.pbt import HyperSpec, PBTConfig
-from baselines.mpo.config import MPOConfig
+from baselines.league.pbt import PBTConfig, football_hyper_specs
+from baselines.mpo.config import ENV_REWARD, MPOConfig, RewardChannel
 
 #: Short drill names (file stems) -> registered Gymnasium ids.
 DRILL_IDS = {
@@ -26,11 +27,64 @@ DRILL_IDS = {
 }
 
 
-def drill_pbt_config() -> PBTConfig:
-    """theta^h of a drill expert: its policy and critic learning rates (``baselines.league``
-    PBT: log-uniform initial values, crossover, multiplicative mutation within bounds)."""
-    return PBTConfig(specs=(HyperSpec("policy_lr", 1e-4, 1e-3, 1e-5, 1e-2),
-                            HyperSpec("critic_lr", 1e-4, 1e-3, 1e-5, 1e-2)))
+#: What the experts optimise (``--channels``): ``paper``, the drill's shaping channels of the
+#: appendix "Shaping Rewards" table as MPO reward channels, each with its own alpha and
+#: gamma evolved by PBT (Sec. 3.1, 3.3); ``env``, the drill's scalar env reward alone with
+#: only the learning rates evolved (the ablation; Stage 2's behaviour before issue 32).
+CHANNEL_MODES = ("paper", "env")
+
+#: Starting (alpha, gamma) of a channel the drill sums into its env reward (its
+#: ``reward_terms``: the fitness channel, and shoot's velocity-ball-to-goal). The paper
+#: publishes no values (its PBT tunes them); this project's choice is the env reward's own
+#: weight and the discount of the single-channel experts before, so the paper preset starts
+#: from the old objective.
+REWARD_TERM_START = (1.0, 0.99)
+#: Starting (alpha, gamma) of the other shaping channels (velocity player-to-ball, velocity
+#: ball-to-target). Not in the paper either: our choice, a short-horizon nudge (football's
+#: shaping discount 0.9, ``baselines.mpo.football``) at a tenth of the reward terms' weight,
+#: since the velocities (m/s) are larger than the closeness terms (at most 1 per step).
+SHAPING_START = (0.1, 0.9)
+
+
+def drill_class(drill: str) -> type:
+    """The env class of a drill (``DRILL_IDS``), e.g. ``drills.FollowEnv``."""
+    if drill not in DRILL_IDS:
+        raise ValueError(f"unknown drill {drill!r}; choose from {list(DRILL_IDS)}")
+    import gymnasium as gym
+    from gymnasium.envs.registration import load_env_creator
+
+    import drills
+
+    return load_env_creator(drills.DRILLS[gym.spec(DRILL_IDS[drill]).id])
+
+
+def drill_channels(drill: str, mode: str = "paper") -> tuple[RewardChannel, ...]:
+    """The MPO reward channels a drill expert optimises (``CHANNEL_MODES``).
+
+    ``paper``: every channel the drill declares (``channels``: the rows of the appendix
+    "Shaping Rewards" table for that drill, read from ``info["reward_<name>"]``), starting at
+    ``REWARD_TERM_START`` for the drill's ``reward_terms`` and ``SHAPING_START`` otherwise.
+    ``env``: one channel, the env's scalar reward (``ENV_REWARD``), alpha 1, gamma 0.99.
+    """
+    if mode not in CHANNEL_MODES:
+        raise ValueError(f"channels must be one of {CHANNEL_MODES}, got {mode!r}")
+    if mode == "env":
+        return (RewardChannel(ENV_REWARD),)
+    cls = drill_class(drill)
+    return tuple(RewardChannel(name, *(REWARD_TERM_START if name in cls.reward_terms
+                                       else SHAPING_START))
+                 for name in cls.channels)
+
+
+def drill_pbt_config(channels: Sequence[RewardChannel] = (), **rates: Any) -> PBTConfig:
+    """theta^h of a drill expert (``baselines.league`` PBT, the specs Stage 3 uses,
+    ``football_hyper_specs``): policy and critic learning rates (log-uniform in [1e-4, 1e-3]
+    at the start, bounds [1e-5, 1e-2]) and, per channel of ``channels``, alpha (starting
+    within a factor 2 of the channel's, bounds a factor 100) and gamma (starting within a
+    factor 2 of its horizon 1 / (1 - gamma), bounds [0.5, 0.9999]); crossover, then
+    multiplicative mutation clipped to the bounds. ``channels=()``: the learning rates alone
+    (the ``env`` ablation). ``rates``: ``PBTConfig`` fields (e.g. ``mutation_rate``)."""
+    return PBTConfig(specs=football_hyper_specs(tuple(channels)), **rates)
 
 
 @dataclass
@@ -48,7 +102,8 @@ class PopulationConfig:
     rounds: int = 10
     steps_per_round: int = 5_000
     eval_episodes: int = 5
-    pbt: PBTConfig = field(default_factory=drill_pbt_config)
+    # theta^h specs and evolution rates; None: the drill's (``Stage2Config.drill_setup``).
+    pbt: PBTConfig | None = None
     evolve: bool = True  # False: independent seeds, best picked at the end.
     # Rounds of named drills, replacing ``rounds`` (the paper trains follow half as long).
     drill_rounds: dict[str, int] = field(default_factory=dict)
@@ -91,13 +146,28 @@ class Stage2Config:
     population: PopulationConfig = field(default_factory=PopulationConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
     seed: int = 0
+    # What the experts optimise (``CHANNEL_MODES``): the paper's shaping channels, or "env".
+    channels: str = "paper"
 
     def __post_init__(self) -> None:
+        if self.channels not in CHANNEL_MODES:
+            raise ValueError(f"channels must be one of {CHANNEL_MODES}, got {self.channels!r}")
         unknown = [d for d in self.drills if d not in DRILL_IDS]
         if unknown:
             raise ValueError(f"unknown drills {unknown}; choose from {list(DRILL_IDS)}")
         if self.population.size < 1:
             raise ValueError("the population needs at least one member")
+
+    def drill_setup(self, drill: str) -> tuple[MPOConfig, PopulationConfig]:
+        """The drill's expert MPO config (its reward channels, ``drill_channels``, replacing
+        ``mpo.channels``) and population config (its rounds; ``population.pbt``, else the
+        drill's theta^h, ``drill_pbt_config``: learning rates plus, with the paper's
+        channels, every channel's alpha and gamma)."""
+        channels = drill_channels(drill, self.channels)
+        pop = self.population
+        pbt = pop.pbt or drill_pbt_config(channels if self.channels == "paper" else ())
+        return (dataclasses.replace(self.mpo, channels=channels),
+                dataclasses.replace(pop, rounds=pop.rounds_for(drill), pbt=pbt))
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

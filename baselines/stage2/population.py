@@ -3,15 +3,15 @@
 The single-drill case of Algorithm 1 with the league's PBT functions
 (``baselines.league.pbt``): members train in rounds, fitness is the drill's episodic
 ``info["fitness"]`` sum, and after each round ``evolve`` picks the least fit member as the
-child, which inherits a parent's networks and the crossed-over, mutated learning rates.
-State (round, fitness history, hyper-parameters) lives in ``population.json`` and every
-member's MPO checkpoint in ``member_<i>/``, so a killed run resumes at the last
-finished member-round (at most one member's round of training is lost).
+child, which inherits a parent's networks and the crossed-over, mutated theta^h: the
+learning rates and, with the paper's shaping channels, every channel's alpha and gamma
+(``stage2.config.drill_pbt_config``). State (round, fitness history, theta^h) lives in
+``population.json`` and every member's MPO checkpoint in ``member_<i>/``, so a killed run
+resumes at the last finished member-round (at most one member's round of training is lost).
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -20,11 +20,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.common.files import write_json
+from baselines.common.files import read_json, write_json
+from baselines.league.agent import configure
 from baselines.league.pbt import evolve, sample_hyperparameters
 from baselines.mpo.config import MPOConfig
 from baselines.mpo.train import Trainer
-from baselines.stage2.config import PopulationConfig
+from baselines.stage2.config import PopulationConfig, drill_pbt_config
 
 STATE_NAME = "population.json"
 
@@ -46,14 +47,13 @@ def episode_fitness(trainer: Trainer, env: gym.Env, episodes: int, seed: int) ->
     return float(np.mean(totals))
 
 
-def _set_lrs(trainer: Trainer, policy_lr: float, critic_lr: float) -> None:
-    """Sets the optimisers' learning rates and the trainer's config, which its checkpoints
-    record (a resume compares it with the member's current hyper-parameters)."""
-    trainer.config = replace(trainer.config, policy_lr=policy_lr, critic_lr=critic_lr)
-    for group in trainer.learner.policy_opt.param_groups:
-        group["lr"] = policy_lr
-    for group in trainer.learner.critic_opt.param_groups:
-        group["lr"] = critic_lr
+def _apply(trainer: Trainer, config: MPOConfig) -> None:
+    """Sets the member's theta^h (``config``: its channels' alpha and gamma, learning rates)
+    in the learner and in the trainer's config, which its checkpoints record (a resume
+    compares it with the member's current hyper-parameters) and which a parallel learner
+    process starts from."""
+    trainer.config = config
+    trainer.learner.set_hyperparameters(config)
 
 
 class Population:
@@ -66,12 +66,15 @@ class Population:
         self.log = log or (lambda message: None)
         self.state_path = self.folder / STATE_NAME
         rng = np.random.default_rng(seed)
+        self.pbt = config.pbt if config.pbt is not None else drill_pbt_config()
+        self.mpo = mpo
         if self.state_path.exists():
-            self.state = json.loads(self.state_path.read_text())
+            self.state = read_json(self.state_path)
+            self._check_state()
         else:
             self.state = {
                 "round": 0,
-                "hypers": [sample_hyperparameters(config.pbt, rng) for _ in range(config.size)],
+                "hypers": [sample_hyperparameters(self.pbt, rng) for _ in range(config.size)],
                 "fitness": [[] for _ in range(config.size)],
                 "events": [],
                 "rng": rng.bit_generator.state,
@@ -80,12 +83,26 @@ class Population:
         self.rng.bit_generator.state = self.state["rng"]
         self.members = []
         for i, h in enumerate(self.state["hypers"]):
-            cfg = replace(mpo, seed=seed * 1_000 + i, policy_lr=h["policy_lr"],
-                          critic_lr=h["critic_lr"])
+            cfg = configure(replace(mpo, seed=seed * 1_000 + i), h)
             trainer = Trainer(lambda: env, cfg, checkpoint_dir=self.folder / f"member_{i}",
                               eval_env_fn=lambda: env)
-            _set_lrs(trainer, h["policy_lr"], h["critic_lr"])
+            _apply(trainer, cfg)
             self.members.append(trainer)
+
+    def _check_state(self) -> None:
+        """Refuses, in one line naming the file, a ``population.json`` of another theta^h
+        (e.g. one written before the shaping channels, which evolved learning rates only)."""
+        expected = sorted(s.name for s in self.pbt.specs)
+        hypers = self.state.get("hypers") if isinstance(self.state, dict) else None
+        if not isinstance(hypers, list) or len(hypers) != self.config.size:
+            raise ValueError(f"{self.state_path}: not a population of {self.config.size} "
+                             "members; resume with the same --population or use a new workdir")
+        found = sorted(hypers[0]) if hypers and isinstance(hypers[0], dict) else []
+        if any(not isinstance(h, dict) or sorted(h) != expected for h in hypers):
+            hint = (" (written before the shaping channels: resume it with --channels env)"
+                    if found == ["critic_lr", "policy_lr"] else "")
+            raise ValueError(f"{self.state_path}: members' hyper-parameters {found} are not "
+                             f"this run's theta^h {expected}{hint}; or use a new workdir")
 
     @property
     def done(self) -> bool:
@@ -113,7 +130,7 @@ class Population:
                 self.state["fitness"][i].append(score)
                 self._save()
             fitness.append(self.state["fitness"][i][r])
-        event = (evolve(fitness, self.state["hypers"], self.config.pbt, self.rng)
+        event = (evolve(fitness, self.state["hypers"], self.pbt, self.rng)
                  if self.config.evolve and len(self.members) > 1 else None)
         if event is not None:
             self._inherit(*event)
@@ -128,9 +145,9 @@ class Population:
         c, p = self.members[child], self.members[parent]
         c.learner.load_state_dict(p.learner.state_dict())
         c.actor.load_policy(c.learner.policy_state_dict())
-        h = {"policy_lr": float(theta["policy_lr"]), "critic_lr": float(theta["critic_lr"])}
+        h = {k: float(v) for k, v in theta.items()}
         self.state["hypers"][child] = h
-        _set_lrs(c, h["policy_lr"], h["critic_lr"])
+        _apply(c, configure(c.config, h))  # the loaded optimisers carry the parent's lrs
         if c.checkpoint_path is not None:
             c.save_checkpoint(c.checkpoint_path)
         self.state["events"].append({"round": self.state["round"], "child": child,

@@ -2,7 +2,7 @@
 
 Workdir layout (every file written atomically; rerunning the same command resumes)::
 
-    DIR/<drill>/population.json        round, fitness history, hyper-parameters, PBT events
+    DIR/<drill>/population.json        round, fitness history, theta^h, PBT events
     DIR/<drill>/member_<i>/checkpoint.pt   MPO checkpoint of member i
     DIR/<drill>/expert.safetensors|.json   the best expert, exported (baselines.policy)
     DIR/priors/<drill>.safetensors|.json   the drill prior (baselines.stage2.priors)
@@ -12,7 +12,6 @@ Workdir layout (every file written atomically; rerunning the same command resume
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -47,8 +46,8 @@ def run_drill(drill: str, config: Stage2Config, workdir: Path, decoder: str | Pa
 
     folder = workdir / drill
     env = make_drill_env(drill, config, decoder)
-    pop_config = replace(config.population, rounds=config.population.rounds_for(drill))
-    population = Population(env, config.mpo, pop_config, folder, seed=config.seed,
+    mpo, pop_config = config.drill_setup(drill)
+    population = Population(env, mpo, pop_config, folder, seed=config.seed,
                             log=lambda m: log(f"{drill}: {m}"))
     while not population.done:
         population.run_round()
