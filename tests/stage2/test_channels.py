@@ -17,8 +17,10 @@ from baselines.stage2.config import (  # noqa: E402
     DRILL_IDS,
     REWARD_TERM_START,
     SHAPING_START,
+    default_config,
     drill_channels,
     drill_class,
+    paper_config,
     tiny_config,
 )
 from baselines.stage2.population import Population, episode_fitness  # noqa: E402
@@ -41,6 +43,9 @@ def test_paper_channels_are_the_drills_shaping_channels() -> None:
                                                      for k in ("alpha", "gamma"))}
     assert {c.name for c in drill_channels("shoot")} == {
         "scoring", "velocity_ball_to_goal", "velocity_player_to_ball"}
+    for preset in (default_config(), paper_config(), tiny_config("paper")):
+        assert preset.channels == "paper"
+        assert preset.drill_setup("follow")[0].channels == drill_channels("follow")
     mpo, pop = tiny_config(walker="boxhead", channels="env").drill_setup("shoot")
     assert [c.name for c in mpo.channels] == [ENV_REWARD]
     assert sorted(s.name for s in pop.pbt.specs) == ["critic_lr", "policy_lr"]

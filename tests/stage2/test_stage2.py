@@ -13,6 +13,7 @@ torch = pytest.importorskip("torch")
 from baselines.mpo import Learner, MPOConfig  # noqa: E402
 from baselines.stage2 import DRILL_IDS, load_prior, prior_path  # noqa: E402
 from baselines.stage2.cli import main  # noqa: E402
+from baselines.stage2.config import drill_class  # noqa: E402
 from tests.npmp_helpers import make_drill_decoder  # noqa: E402
 
 
@@ -44,6 +45,11 @@ def test_tiny_writes_four_priors_with_metadata(tiny_run) -> None:
         assert (workdir / drill / "expert.safetensors").exists()
         population = json.loads((workdir / drill / "population.json").read_text())
         assert population["round"] == 2 and all(len(f) == 2 for f in population["fitness"])
+        # --tiny keeps the paper's shaping channels: theta^h has each one's alpha and gamma.
+        names = drill_class(drill).channels
+        assert all(set(h) == {"policy_lr", "critic_lr", *(f"{k}/{c}" for c in names
+                                                          for k in ("alpha", "gamma"))}
+                   for h in population["hypers"])
         # One PBT evolution per round whose members' fitness differ: the least fit
         # member inherits from the other.
         rounds = [r for r in range(2) if len({f[r] for f in population["fitness"]}) > 1]
