@@ -13,7 +13,7 @@ resumes at the last finished member-round (at most one member's round of trainin
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -160,8 +160,10 @@ class Population:
         return i, float(fitness[i])
 
     def summary(self) -> dict[str, Any]:
+        """Fitness, theta^h and events, with the starting channels and the theta^h specs."""
         best, score = self.best()
         return {"best_member": best, "best_fitness": score, "rounds": self.state["round"],
+                "channels": [asdict(c) for c in self.mpo.channels], "pbt": self.pbt.to_dict(),
                 "fitness": self.state["fitness"], "hypers": self.state["hypers"],
                 "events": self.state["events"],
                 "env_steps": sum(m.counters.env_steps for m in self.members)}

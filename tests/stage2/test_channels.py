@@ -151,6 +151,7 @@ def test_old_population_json_loads_with_env_channels_or_fails_in_one_line(tmp_pa
     assert all(sorted(h) == ["critic_lr", "policy_lr"] for h in population["hypers"])
     # Round 2 only (no member checkpoints here: each trains from scratch to round 2's steps).
     assert summary["drills"][0]["env_steps"] == 2 * 2 * 40
+    assert summary["drills"][0]["channels"] == [{"name": ENV_REWARD, "alpha": 1.0, "gamma": 0.99}]
     config = json.loads((tmp_path / "stage2.json").read_text())["config"]
     assert config["channels"] == "env"
 

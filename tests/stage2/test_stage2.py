@@ -59,7 +59,11 @@ def test_tiny_writes_four_priors_with_metadata(tiny_run) -> None:
             fit = [f[r] for f in population["fitness"]]
             assert event["child"] == int(np.argmin(fit)) and event["parent"] != event["child"]
             assert population["hypers"][event["child"]]["policy_lr"] > 0
-    assert json.loads((workdir / "stage2.json").read_text())["decoder_sha256"]
+    written = json.loads((workdir / "stage2.json").read_text())
+    assert written["decoder_sha256"] and written["config"]["channels"] == "paper"
+    for d in written["drills"]:  # the starting channels and theta^h specs are recorded
+        assert [c["name"] for c in d["channels"]] == list(drill_class(d["drill"]).channels)
+        assert {s["name"] for s in d["pbt"]["specs"]} == set(d["hypers"][0])
 
 
 def test_rerun_resumes_without_training(tiny_run, monkeypatch) -> None:
