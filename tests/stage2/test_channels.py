@@ -107,6 +107,9 @@ def test_members_carry_channels_and_evolve_them_within_bounds(tmp_path, monkeypa
     for trainer, theta in zip(resumed.members, resumed.state["hypers"], strict=True):
         _assert_applied(trainer, theta)
     assert resumed.members[0].counters.env_steps == population.members[0].counters.env_steps
+    other = replace(resumed.members[0].config, channels=drill_channels("shoot"))
+    with pytest.raises(ValueError, match="reward channels .* differ from the learner's"):
+        resumed.members[0].learner.set_hyperparameters(other)
 
 
 def test_fitness_is_the_drills_info_fitness_not_the_shaped_return(tmp_path) -> None:
