@@ -22,23 +22,28 @@ from typing import Any
 import numpy as np
 
 
-def run(env: str, parallel: bool, seed: int, steps: int, eval_every: int,
-        episodes: int) -> dict[str, Any]:
+def make_trainer(env: str, **overrides: Any) -> Any:
+    """A ``baselines.mpo.Trainer`` on ``env``: a Gymnasium id with ``control_config``, or
+    ``boxhead-follow`` with the Stage 2 drill preset (``Stage2Config(walker="boxhead").mpo``);
+    ``overrides`` replace config fields. Training and evaluation get separate env instances."""
     from baselines.mpo import Trainer
     from baselines.mpo.presets import control_config
 
-    common = dict(seed=seed, eval_every=eval_every, eval_episodes=episodes, checkpoint_every=0,
-                  parallel=parallel)
     if env == "boxhead-follow":
         import drills  # noqa: F401  (registers the drill ids)
         from baselines.stage2.config import Stage2Config
         from baselines.stage2.run import make_drill_env
 
         s2 = Stage2Config(walker="boxhead")
-        drill = make_drill_env("follow", s2, None)
-        trainer = Trainer(lambda: drill, replace(s2.mpo, **common), eval_env_fn=lambda: drill)
-    else:
-        trainer = Trainer(env, control_config(**common))
+        return Trainer(lambda: make_drill_env("follow", s2, None), replace(s2.mpo, **overrides),
+                       eval_env_fn=lambda: make_drill_env("follow", s2, None))
+    return Trainer(env, control_config(**overrides))
+
+
+def run(env: str, parallel: bool, seed: int, steps: int, eval_every: int,
+        episodes: int) -> dict[str, Any]:
+    trainer = make_trainer(env, seed=seed, eval_every=eval_every, eval_episodes=episodes,
+                           checkpoint_every=0, parallel=parallel)
     start = time.time()
     history = trainer.train(steps, progress=False)
     trainer.close()

@@ -17,21 +17,26 @@ old, and what is sampled when depends on timing, so parallel runs are not bit-re
 the synchronous loop stays the exact, seeded option).
 
 Messages travel through two ``multiprocessing`` queues (their feeder threads never block a put,
-so neither side can deadlock on a full pipe); learner and replay state as ``torch.save`` bytes
-read back with ``weights_only=True``. The learner process ignores SIGINT (the training loop
-handles Ctrl-C and stops it), exits when its parent is gone, and reports an exception as its
-traceback, re-raised in the training loop as ``RuntimeError``. Scripts that train in parallel
-need the usual ``if __name__ == "__main__":`` guard of ``spawn``.
+so neither side can deadlock on a full pipe), few of them: the training loop sends env steps
+with the sequences they bring (one message per ``sequence_period`` steps, and before it waits
+or pulls state), the learner sends its update count with the weights (every
+``weights_period`` updates and whenever it has made every update owed); learner and replay
+state go as ``torch.save`` bytes read back with ``weights_only=True``. The learner process
+ignores SIGINT (the training loop handles Ctrl-C and stops it), exits when its parent is gone,
+and reports an exception as its traceback, re-raised in the training loop as ``RuntimeError``.
+Scripts that train in parallel need the usual ``if __name__ == "__main__":`` guard of
+``spawn``; the learner process starts with ``OMP_WAIT_POLICY=PASSIVE`` (:func:`passive_openmp`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import queue
 import signal
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -69,6 +74,23 @@ def learner_threads(config: MPOConfig, parallel: bool | None = None) -> int:
     parallel = config.parallel if parallel is None else parallel
     cores = available_cores()
     return max(1, min(4, cores - 1 if parallel else cores // 2))
+
+
+@contextlib.contextmanager
+def passive_openmp() -> Iterator[None]:
+    """``OMP_WAIT_POLICY=PASSIVE`` (unless the caller set it) for processes started inside:
+    OpenMP threads that spin at every barrier while another process (the actor, the other
+    jobs of a shared machine) holds their core cost far more than they give (two torch
+    threads on 2 busy cores: 0.80 s per update spinning, 0.13 s passive, 0.09 s with one
+    thread). libgomp reads it when torch loads, so it is set for the spawned child only."""
+    unset = "OMP_WAIT_POLICY" not in os.environ
+    if unset:
+        os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
+    try:
+        yield
+    finally:
+        if unset:
+            os.environ.pop("OMP_WAIT_POLICY", None)
 
 
 def tolerance_updates(config: MPOConfig) -> int:
@@ -118,29 +140,41 @@ class LearnerProcess:
         ctx = multiprocessing.get_context("spawn")
         self.config = config
         self.tolerance = tolerance_updates(config)
-        self.learner_steps = int(from_bytes(state)["learner_steps"])
+        start = from_bytes(state)
+        self.learner_steps = int(start["learner_steps"])
+        self._pending: list[Batch] = []
+        self._env_steps = self._sent_steps = int(start["env_steps"])
         self.stats: dict[str, float] = {}
         self._inbox, self._outbox = ctx.Queue(), ctx.Queue()
         self.process = ctx.Process(
             target=_serve, name="mpo-learner", daemon=True,
             args=(observation_space, action_space, config, list(priors), state, self._inbox,
                   self._outbox, os.getpid()))
-        self.process.start()
+        with passive_openmp():
+            self.process.start()
         self._weights: dict[str, torch.Tensor] | None = None
 
     # ---------------------------------------------------------------- messages
     def insert(self, sequences: list[Batch], env_steps: int) -> None:
-        """New replay sequences and the env step count they bring the run to."""
-        self._inbox.put(("insert", sequences, int(env_steps)))
+        """New replay sequences and the env step count they bring the run to. Steps that bring
+        no sequence are only counted here and travel with the next message (a sequence, a wait,
+        a pull): one message per ``sequence_period`` env steps, not one per step."""
+        self._pending += sequences
+        self._env_steps = int(env_steps)
+        if self._pending:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self._pending or self._env_steps > self._sent_steps:
+            self._inbox.put(("insert", self._pending, self._env_steps))
+            self._pending, self._sent_steps = [], self._env_steps
 
     def _handle(self, message: tuple[Any, ...]) -> Any:
         kind = message[0]
         if kind == "error":
             self.close()
             raise RuntimeError(f"the MPO learner process failed:\n{message[1]}")
-        if kind == "progress":
-            self.learner_steps = message[1]
-        elif kind == "weights":
+        if kind == "weights":
             self.learner_steps, weights, self.stats = message[1], message[2], message[3]
             self._weights = {k: torch.from_numpy(v) for k, v in weights.items()}
         return message
@@ -166,12 +200,14 @@ class LearnerProcess:
 
     def wait_for(self, learner_steps: int) -> None:
         """Blocks until the learner has made ``learner_steps`` updates (the rate limiter)."""
+        self._flush()
         while self.learner_steps < learner_steps:
             self._get()
 
     def pull(self, catch_up: bool = False) -> dict[str, Any]:
         """The learner's state now (after every insert sent so far); with ``catch_up`` after
         it has made every update owed."""
+        self._flush()
         self._inbox.put(("state", catch_up))
         while True:
             message = self._get()
@@ -231,14 +267,15 @@ def _learn_forever(observation_space: gym.Space, action_space: gym.spaces.Box,
     stats: dict[str, float] = {}
 
     def update() -> None:
+        # The training loop hears of updates only through these messages: every
+        # weights_period updates and whenever every update owed so far is made (what a
+        # waiting actor waits for), not after every update.
         nonlocal steps, stats
         stats = learner.step(replay.sample(config.batch_size, rng))
         steps += 1
         if steps % config.weights_period == 0 or steps == updates_due(env_steps, config):
             weights = {k: v.numpy() for k, v in learner.policy_state_dict().items()}
             outbox.put(("weights", steps, weights, stats))
-        else:
-            outbox.put(("progress", steps))
 
     while True:
         owed = len(replay) > 0 and steps < updates_due(env_steps, config)
