@@ -6,18 +6,20 @@ Issue 30 (the default, ``--only learner loop``; a few minutes on 2 cores):
 * ``learner``: MPO learner updates/s for the Stage 2 drill preset's networks and batch
   (``Stage2Config().mpo``: 256-wide feed-forward encoders, 32 sequences x (5 + 1) steps,
   20 action samples) on ``HumanoidFollow-v0``'s spaces, one torch thread, *before* (the code at
-  ``--before REV``) and *after* (this tree), beside Stable-Baselines3 SAC's gradient step on
+  each ``--before REV``) and *after* (this tree), beside Stable-Baselines3 SAC's gradient step on
   an MLP of the same sizes (actor 3 x 256, twin critics 4 x 256) and batch (160 transitions).
 * ``loop``: whole-loop env steps/s (acting, replay, learning; timed once learning has
   started) of ``baselines.mpo.Trainer`` with that preset at its replay ratio (one update per
   env step) on HumanoidFollow-v0 through its joints and through the shipped NPMP decoder, and
-  on BoxHead follow: *sync before*, *sync after* and *parallel after*
-  (``MPOConfig.parallel``), beside the env alone (random actions).
+  on BoxHead follow: the sync loop and, in trees that have it, the parallel loop
+  (``MPOConfig.parallel``) of every *before* tree and of *after*, beside the env alone
+  (random actions), at each of ``--replay-ratios``.
 
 "Before" runs in a subprocess on ``git archive REV`` of this repository (default: the commit
-before issue 30); "after" runs in a subprocess on this tree. Each figure is the best of
-``--repeats`` runs (the machine is shared: the load average is printed beside it). Issue 14
-rows: ``--only mpo sb3 league stage1``:
+before issue 30; several revisions may be given, each row is labelled with its own); "after"
+runs in a subprocess on this tree. Each figure is the best of ``--repeats`` runs (the
+machine is shared: the load average is printed beside it). Issue 14 rows:
+``--only mpo sb3 league stage1``:
 
 * MPO (``baselines.mpo.Trainer``, ``control_config``) on ``--drill``: *before* = Gymnasium's
   ``SyncVectorEnv`` of single envs (one after another, as the trainer stepped its list of
@@ -182,7 +184,8 @@ WORKERS = {"learner": worker_learner, "sac": worker_sac, "env": worker_env,
 
 
 def before_tree(rev: str, folder: Path) -> Path:
-    """``git archive REV`` of this repository's packages into ``folder``."""
+    """``git archive REV`` of this repository's packages into ``folder`` (made if absent)."""
+    folder.mkdir(parents=True, exist_ok=True)
     archive = subprocess.run(["git", "-C", str(REPO), "archive", rev, "baselines",
                               "football_env", "drills", "wrappers"], capture_output=True,
                              check=True).stdout
@@ -286,7 +289,7 @@ def stage1_speed(clips: str, snippet_name: str, steps: int, threaded: bool) -> f
     return model.num_timesteps / elapsed
 
 
-def issue30_rows(args: argparse.Namespace, before: Path | None,
+def issue30_rows(args: argparse.Namespace, befores: dict[str, Path],
                  rows: list[dict[str, Any]]) -> None:
     """The learner and loop rows (module docstring), printed as they come."""
 
@@ -294,12 +297,12 @@ def issue30_rows(args: argparse.Namespace, before: Path | None,
         rows.append(fields)
         print("  ".join(f"{k}={v}" for k, v in fields.items()), flush=True)
 
+    trees = [*befores.items(), ("after", REPO)]
     if "learner" in args.only:
-        for label, tree in (("before", before), ("after", REPO)):
-            if tree is not None:
-                r = measure(tree, "learner", args.repeats, updates=args.updates)
-                row(kind="learner", code=label, updates_per_s=round(r["per_s"], 1),
-                    cpu_ms_per_update=round(r["cpu_ms"], 1), load=r["load"])
+        for label, tree in trees:
+            r = measure(tree, "learner", args.repeats, updates=args.updates)
+            row(kind="learner", code=label, updates_per_s=round(r["per_s"], 1),
+                cpu_ms_per_update=round(r["cpu_ms"], 1), load=r["load"])
         r = measure(REPO, "sac", args.repeats, updates=args.updates)
         row(kind="learner", code="sb3-sac", updates_per_s=round(r["per_s"], 1),
             cpu_ms_per_update=round(r["cpu_ms"], 1), load=r["load"])
@@ -309,11 +312,11 @@ def issue30_rows(args: argparse.Namespace, before: Path | None,
             row(kind="loop", env=kind, mode="env alone", steps_per_s=round(r["per_s"], 1),
                 load=r["load"])
             for ratio in args.replay_ratios:
-                modes = [("sync", "before", before, False), ("sync", "after", REPO, False),
-                         ("parallel", "after", REPO, True)]
+                # The parallel loop wherever the tree has it (not before issue 30).
+                modes = [(mode, label, tree, mode == "parallel") for label, tree in trees
+                         for mode in ("sync", "parallel")
+                         if mode == "sync" or (tree / "baselines/mpo/parallel.py").exists()]
                 for mode, label, tree, parallel in modes:
-                    if tree is None:
-                        continue
                     r = measure(tree, "loop", args.repeats, kind=kind, parallel=parallel,
                                 steps=args.loop_steps, warmup=args.warmup, replay_ratio=ratio)
                     row(kind="loop", env=kind, mode=f"{mode} {label}", replay_ratio=ratio,
@@ -326,8 +329,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--only", choices=("learner", "loop", "mpo", "sb3", "league", "stage1"),
                    nargs="*", default=["learner", "loop"],
                    help="learner, loop: issue 30's rows; mpo, sb3, league, stage1: issue 14's")
-    p.add_argument("--before", default=BEFORE_REV,
-                   help="git revision measured as 'before' (issue 30 rows); 'none' skips it")
+    p.add_argument("--before", nargs="+", default=[BEFORE_REV],
+                   help="git revisions measured as 'before' (issue 30 rows), each labelled by "
+                        "its name; 'none' skips them")
     p.add_argument("--repeats", type=int, default=2, help="runs per figure (the best counts)")
     p.add_argument("--updates", type=int, default=40, help="learner updates timed per run")
     p.add_argument("--loop-steps", type=int, default=300,
@@ -362,8 +366,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
               f"x{after / before:.2f}  (before = {label}; load {row['load']})", flush=True)
 
     with tempfile.TemporaryDirectory() as folder:
-        before = None if args.before == "none" else before_tree(args.before, Path(folder))
-        issue30_rows(args, before, rows)
+        revs = [] if args.before == ["none"] else args.before
+        befores = {rev: before_tree(rev, Path(folder) / rev) for rev in revs}
+        issue30_rows(args, befores, rows)
     if "mpo" in args.only:
         for n in args.num_envs:
             report("mpo", f"{args.drill} x{n}", mpo_speed(args.drill, n, args.mpo_steps, False),

@@ -15,6 +15,7 @@ import argparse
 import importlib.util
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from football_env.cli import DefaultsHelpFormatter
 
@@ -32,6 +33,23 @@ def add_replay_arguments(p: argparse.ArgumentParser, whose: str = "") -> None:
                         "parallel: the learner in its own process (baselines.mpo.parallel), "
                         "which pays where acting costs about as much as learning (low replay "
                         "ratio, free cores)")
+    p.add_argument("--learner-threads", type=int, default=None,
+                   help="torch threads for learning (MPOConfig.learner_threads). Default: "
+                        "half the cores in the sync loop, all but one in the learner process, "
+                        "at most 4 (one on 2 cores: on a shared machine more threads spin and "
+                        "wait; on 2 idle cores 2 threads learn faster in the sync loop)")
+
+
+def replay_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The MPOConfig fields that :func:`add_replay_arguments`' options set."""
+    kw: dict[str, Any] = {"parallel": args.loop == "parallel"}
+    if args.replay_ratio is not None:
+        kw["replay_ratio"] = args.replay_ratio
+    if args.learner_threads is not None:
+        if args.learner_threads < 1:
+            raise ValueError(f"--learner-threads must be at least 1, got {args.learner_threads}")
+        kw["learner_threads"] = args.learner_threads
+    return kw
 
 
 def _parser(default_env: str) -> argparse.ArgumentParser:
@@ -76,11 +94,9 @@ def main(argv: Sequence[str] | None = None, default_env: str = "Pendulum-v1") ->
                      lstm_size=128, batch_size=16) if args.lstm else {}
     make = smoke_config if args.smoke else control_config
     steps = 2_000 if args.smoke else args.steps
-    parallel = args.loop == "parallel"
-    if args.replay_ratio is not None:
-        recurrent["replay_ratio"] = args.replay_ratio
     cfg = make(seed=args.seed, checkpoint_every=args.checkpoint_every, num_envs=args.num_envs,
-               eval_every=0 if args.smoke else args.eval_every, parallel=parallel, **recurrent)
+               eval_every=0 if args.smoke else args.eval_every, **replay_overrides(args),
+               **recurrent)
     out = Path(args.checkpoint_dir or default_checkpoint_dir(args.env, args.seed))
     trainer = Trainer(args.env, cfg, checkpoint_dir=out)
     before = trainer.evaluate(3) if args.smoke else None

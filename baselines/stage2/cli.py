@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from baselines.mpo.cli import add_replay_arguments
+from baselines.mpo.cli import add_replay_arguments, replay_overrides
 from baselines.stage2.config import DRILL_IDS, PRESETS
 
 
@@ -74,9 +74,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
     if args.no_evolve:
         pop = replace(pop, evolve=False)
     cfg.population = pop
-    if args.replay_ratio is not None:
-        cfg.mpo = replace(cfg.mpo, replay_ratio=args.replay_ratio)
-    cfg.mpo = replace(cfg.mpo, parallel=args.loop == "parallel")
+    cfg.mpo = replace(cfg.mpo, **replay_overrides(args))
     if args.distill_steps is not None:
         cfg.distill = replace(cfg.distill, steps=args.distill_steps)
     if args.distill_episodes is not None:

@@ -64,5 +64,8 @@ def test_cli_replay_ratio_and_loop_reach_the_config(tmp_path, monkeypatch):
     monkeypatch.setattr(train.Trainer, "evaluate", lambda self, episodes: 0.0)
     common = ["--no-progress", "--checkpoint-dir", str(tmp_path), "--steps", "10"]
     main([*common, "--replay-ratio", "40", "--loop", "parallel"])
-    main([*common, "--replay-ratio", "40", "--loop", "sync"])
-    assert [(c.replay_ratio, c.parallel) for c in configs] == [(40.0, True), (40.0, False)]
+    main([*common, "--replay-ratio", "40", "--loop", "sync", "--learner-threads", "2"])
+    assert [(c.replay_ratio, c.parallel, c.learner_threads) for c in configs] == [
+        (40.0, True, None), (40.0, False, 2)]
+    with pytest.raises(ValueError, match="--learner-threads must be at least 1, got 0"):
+        main([*common, "--learner-threads", "0"])
