@@ -89,3 +89,43 @@ def test_learner_process_error_is_raised_in_the_training_loop() -> None:
     finally:
         remote.close()
     assert not remote.process.is_alive()
+
+
+class _Inbox:
+    def __init__(self) -> None:
+        self.messages: list[tuple] = []
+
+    def put(self, message: tuple) -> None:
+        self.messages.append(message)
+
+
+def test_inserts_travel_with_the_sequences_not_every_env_step() -> None:
+    # One message per step that brings a sequence, carrying the latest env step count; steps
+    # without one are sent only before the training loop waits or pulls (LearnerProcess._flush).
+    remote = object.__new__(LearnerProcess)
+    remote._inbox, remote._pending = _Inbox(), []
+    remote._env_steps = remote._sent_steps = 100
+    seq = {"obs": np.zeros((6, 2), np.float32)}
+    for step in range(101, 109):
+        remote.insert([seq] if step % 4 == 0 else [], step)
+    assert [(m[0], len(m[1]), m[2]) for m in remote._inbox.messages] == [
+        ("insert", 1, 104), ("insert", 1, 108)]
+    remote.insert([], 109)
+    remote._flush()
+    remote._flush()  # Nothing new: nothing sent.
+    assert [(len(m[1]), m[2]) for m in remote._inbox.messages[2:]] == [(0, 109)]
+
+
+def test_learner_process_starts_with_passive_openmp_unless_set(monkeypatch) -> None:
+    import os
+
+    from baselines.mpo.parallel import passive_openmp
+
+    monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
+    with passive_openmp():
+        assert os.environ["OMP_WAIT_POLICY"] == "PASSIVE"
+    assert "OMP_WAIT_POLICY" not in os.environ
+    monkeypatch.setenv("OMP_WAIT_POLICY", "ACTIVE")
+    with passive_openmp():
+        assert os.environ["OMP_WAIT_POLICY"] == "ACTIVE"
+    assert os.environ["OMP_WAIT_POLICY"] == "ACTIVE"
