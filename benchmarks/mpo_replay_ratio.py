@@ -68,6 +68,10 @@ def run(env: str, ratio: float, seed: int, loop: str, budget: float, clock: str,
             "load": round(os.getloadavg()[0], 2)}
 
 
+def _run(job: tuple[Any, ...]) -> dict[str, Any]:
+    return run(*job)
+
+
 def summary(results: list[dict[str, Any]]) -> list[str]:
     """Per env and ratio: at each evaluation mean [min, max] return over seeds, mean steps."""
     lines = []
@@ -105,15 +109,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         p.error("--loop parallel needs --clock wall (its learner's CPU is another process's)")
     jobs = [(args.env, ratio, seed, args.loop, args.budget, args.clock, args.eval_seconds,
              args.eval_episodes) for seed in args.seeds for ratio in args.replay_ratios]
+    results = []
     with mp.get_context("spawn").Pool(args.jobs) as pool:
-        results = pool.starmap(run, jobs)
+        for r in pool.imap_unordered(_run, jobs):  # Printed as each run ends.
+            results.append(r)
+            last = r["curve"][-1]
+            print(f"{r['env']} ratio {r['replay_ratio']:g} seed {r['seed']} {r['loop']}: "
+                  f"return {last[3]:.1f} after {last[0]:.0f} {r['clock']} s, {last[1]} steps, "
+                  f"{last[2]} updates ({r['wall_s']:.0f} s wall, load {r['load']}); curve "
+                  f"{json.dumps(r['curve'])}", flush=True)
         pool.close()
         pool.join()
-    for r in results:
-        last = r["curve"][-1]
-        print(f"{r['env']} ratio {r['replay_ratio']:g} seed {r['seed']} {r['loop']}: return "
-              f"{last[3]:.1f} after {last[0]:.0f} {r['clock']} s, {last[1]} steps, {last[2]} "
-              f"updates ({r['wall_s']:.0f} s wall, load {r['load']})")
     lines = summary(results)
     print("\n".join(lines))
     out = {"args": vars(args), "results": results}
