@@ -152,7 +152,9 @@ def worker_env(kind: str, steps: int) -> dict[str, float]:
 def worker_loop(kind: str, parallel: bool, steps: int, warmup: int,
                 replay_ratio: float | None) -> dict[str, float]:
     """Whole-loop env steps/s of the drill preset's Trainer, timed from the first update
-    (``warmup`` = min_replay_size env steps) to the end of ``train``."""
+    (``warmup`` = min_replay_size env steps) to the last env step (the steady rate of a long
+    run); ``end_s``: what ``train`` takes after it (the parallel loop's catch-up of at most
+    ``tolerance_updates`` updates, the state copied back, the learner process stopped)."""
     from dataclasses import replace
 
     from baselines.mpo import Trainer
@@ -171,12 +173,14 @@ def worker_loop(kind: str, parallel: bool, steps: int, warmup: int,
     def mark(t: Any) -> None:
         if t.counters.env_steps == warmup:
             marks["start"] = time.perf_counter()
+        marks["last"] = time.perf_counter()
 
     trainer.train(warmup + steps, progress=False, callback=mark)
-    elapsed = time.perf_counter() - marks["start"]
+    end = time.perf_counter() - marks["last"]
     updates = trainer.counters.learner_steps
     trainer.close()
-    return {"per_s": steps / elapsed, "updates": updates}
+    return {"per_s": steps / (marks["last"] - marks["start"]), "updates": updates,
+            "end_s": end}
 
 
 WORKERS = {"learner": worker_learner, "sac": worker_sac, "env": worker_env,
@@ -321,7 +325,7 @@ def issue30_rows(args: argparse.Namespace, befores: dict[str, Path],
                                 steps=args.loop_steps, warmup=args.warmup, replay_ratio=ratio)
                     row(kind="loop", env=kind, mode=f"{mode} {label}", replay_ratio=ratio,
                         steps_per_s=round(r["per_s"], 1), updates=r["updates"],
-                        load=r["load"])
+                        end_s=round(r.get("end_s", 0.0), 2), load=r["load"])
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
