@@ -152,9 +152,11 @@ def worker_env(kind: str, steps: int) -> dict[str, float]:
 def worker_loop(kind: str, parallel: bool, steps: int, warmup: int,
                 replay_ratio: float | None) -> dict[str, float]:
     """Whole-loop env steps/s of the drill preset's Trainer, timed from the first update
-    (``warmup`` = min_replay_size env steps) to the last env step (the steady rate of a long
-    run); ``end_s``: what ``train`` takes after it (the parallel loop's catch-up of at most
-    ``tolerance_updates`` updates, the state copied back, the learner process stopped)."""
+    (``warmup`` = min_replay_size env steps) to the last env step, counting only the env
+    steps whose updates are made by then (the parallel loop's learner may lag by up to
+    ``tolerance_updates``): the rate at which a long run holds the ratio. ``end_s``: what
+    ``train`` takes after the last step (the parallel loop's catch-up, the state copied
+    back, the learner process stopped); ``lag``: updates owed but not made at the last step."""
     from dataclasses import replace
 
     from baselines.mpo import Trainer
@@ -173,14 +175,16 @@ def worker_loop(kind: str, parallel: bool, steps: int, warmup: int,
     def mark(t: Any) -> None:
         if t.counters.env_steps == warmup:
             marks["start"] = time.perf_counter()
-        marks["last"] = time.perf_counter()
+        marks["last"], marks["view"] = time.perf_counter(), t.counters.learner_steps
 
     trainer.train(warmup + steps, progress=False, callback=mark)
     end = time.perf_counter() - marks["last"]
     updates = trainer.counters.learner_steps
     trainer.close()
-    return {"per_s": steps / (marks["last"] - marks["start"]), "updates": updates,
-            "end_s": end}
+    per_update = cfg.batch_size * cfg.sequence_length / cfg.replay_ratio  # Env steps.
+    learned = min(steps, marks["view"] * per_update)
+    return {"per_s": learned / (marks["last"] - marks["start"]), "updates": updates,
+            "end_s": end, "lag": updates - marks["view"]}
 
 
 WORKERS = {"learner": worker_learner, "sac": worker_sac, "env": worker_env,
@@ -325,7 +329,8 @@ def issue30_rows(args: argparse.Namespace, befores: dict[str, Path],
                                 steps=args.loop_steps, warmup=args.warmup, replay_ratio=ratio)
                     row(kind="loop", env=kind, mode=f"{mode} {label}", replay_ratio=ratio,
                         steps_per_s=round(r["per_s"], 1), updates=r["updates"],
-                        end_s=round(r.get("end_s", 0.0), 2), load=r["load"])
+                        lag=r.get("lag", 0), end_s=round(r.get("end_s", 0.0), 2),
+                        load=r["load"])
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
