@@ -34,9 +34,9 @@ ATTRIBUTION = ("The data used in this project was obtained from mocap.cs.cmu.edu
 
 #: The football set: 104 trials (298 s) and their descriptions in the CMU index: walks, veers
 #: and 90-degree turns, runs and jogs, slow walks that stop, jumps, soccer kicks and a get-up
-#: (subjects 02, 07, 09, 10, 11, 16, 35, 69, 140, 143). The shipped decoder (``wrappers/data``)
-#: was trained on ``baselines.stage1.config.FOOTBALL_RECIPE_CLIPS``, 31 of them;
-#: ``download --list football`` fetches all of them.
+#: (subjects 02, 07, 09, 10, 11, 16, 35, 69, 140, 143). It holds the 11 ``dev`` clips the shipped
+#: decoder (``wrappers/data``, ``--preset recipe``) was trained on and the 31 of the ``football``
+#: preset (``baselines.stage1.config.FOOTBALL_RECIPE_CLIPS``).
 FOOTBALL_CLIPS: dict[str, str] = {
     "02_01": "walk", "02_02": "walk", "02_03": "run/jog", "07_01": "walk", "07_02": "walk",
     "07_03": "walk", "07_04": "slow walk", "07_05": "slow walk", "07_06": "walk", "07_07": "walk",

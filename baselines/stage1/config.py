@@ -14,10 +14,11 @@ from dataclasses import asdict, dataclass, field, replace
 from baselines.mocap.paths import SHIPPED_CLIPS
 from baselines.npmp.config import NPMPConfig
 
-#: The clips of the ``football`` preset (the shipped decoder, v2): 31 of the football set's 104
-#: trials (``baselines.mocap.download.FOOTBALL_CLIPS``), 53 snippets of at most 2.5 s: walks
-#: (02, 07, 16, 35, 69), slow and brisk walks, veers and 90-degree turns both ways (16), runs and
-#: jogs (02, 09, 16, 35, 143), two soccer kicks (10_01, 11_01) and the get-up 140_03.
+#: The clips of the ``football`` preset (Stage 1 v2, measured, not shipped): 31 of the
+#: football set's 104 trials (``baselines.mocap.download.FOOTBALL_CLIPS``), 53 snippets of at
+#: most 2.5 s: walks (02, 07, 16, 35, 69), slow and brisk walks, veers and 90-degree turns both
+#: ways (16), runs and jogs (02, 09, 16, 35, 143), two soccer kicks (10_01, 11_01) and the
+#: get-up 140_03.
 FOOTBALL_RECIPE_CLIPS: tuple[str, ...] = (
     "02_01", "02_03", "07_02", "07_04", "07_06", "07_08", "07_10", "07_12", "09_02", "09_04",
     "09_06", "09_08", "09_10", "10_01", "11_01", "140_03", "143_01", "16_11", "16_13", "16_17",
@@ -172,14 +173,16 @@ def recipe() -> Stage1Config:
 
 
 def football() -> Stage1Config:
-    """The shipped decoder's recipe (v2, issue 32): the recipe's settings on 31 trials of the
-    football set (``FOOTBALL_RECIPE_CLIPS``, 53 snippets), in one working session on 2 CPUs.
+    """Stage 1 v2 (issue 32): the recipe's settings on 31 trials of the football set
+    (``FOOTBALL_RECIPE_CLIPS``, 53 snippets), in one working session on 2 CPUs.
 
     The recipe over all 104 trials (170 snippets) would take ~8 h of experts on 2 cores; the 31
     keep every motion type. Experts get 24,576 PPO steps (12 rollouts of 4 x 512; the
     recipe: 61,440): on snippets of at most 2.5 s most experts stop early at the 0.95 bar
     (``stop_at_fraction``). NPMP: 20 k steps, one DAgger round, 10 k more (recipe: 30 k + 15 k),
-    since the data are 4x the recipe's. Measured in docs/stage1.md ("Motor prior v2").
+    since the data are 4x the recipe's. Measured in docs/stage1.md ("Motor prior v2"): its
+    decoder tracks as well as holding the pose and falls sooner under random latents than the
+    shipped ``recipe`` decoder, so it is not shipped.
     """
     cfg = recipe()
     cfg.data = replace(cfg.data, clips=FOOTBALL_RECIPE_CLIPS)

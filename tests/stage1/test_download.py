@@ -155,7 +155,8 @@ def test_urls_and_lists():
 
 
 def test_football_list_names_what_the_shipped_decoder_needs():
-    """``download --list football`` fetches every trial the shipped decoder's preset converts."""
+    """``download --list football`` fetches every trial that the shipped decoder (the 11 dev
+    clips) and the ``football`` preset convert."""
     from baselines.stage1.config import FOOTBALL_RECIPE_CLIPS, football
 
     assert football().data.clips == FOOTBALL_RECIPE_CLIPS

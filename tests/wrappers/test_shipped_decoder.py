@@ -64,7 +64,7 @@ def _upright_steps(env, act, seed: int, limit: int = 150) -> int:
 def test_random_latents_keep_the_humanoid_up_longer_than_random_joints():
     """The point of the motor prior: random AR(1) intentions through the shipped decoder
     stay upright several times longer than uniform random joint targets (Follow drill,
-    fixed seeds; ``python -m baselines.stage1 evaluate`` measures it on mocap poses)."""
+    fixed seeds; ``python -m baselines.stage1 evaluate`` measures it from football kick-offs)."""
     raw = gym.make("HumanoidFollow-v0")
     latent = NPMPLatentAction(gym.make("HumanoidFollow-v0"))
     alpha = float(latent.decoder.metadata["ar_alpha"])
