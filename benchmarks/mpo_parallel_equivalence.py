@@ -13,13 +13,14 @@ their seed spread). Runs one after another in this process (a parallel run uses 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
+
+from baselines.common.files import write_json
 
 
 def make_trainer(env: str, **overrides: Any) -> Any:
@@ -84,8 +85,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(f"each loop's mean inside the other's seed range at every point: {overlap}")
     out = {"args": vars(args), "results": results, "overlap": overlap}
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(out, f, indent=1)
+        write_json(args.json, out)
     return out
 
 

@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 from mpo_parallel_equivalence import make_trainer
 
+from baselines.common.files import write_json
+
 
 class _BudgetSpent(Exception):
     """Raised by the training callback once the run's budget is used."""
@@ -124,8 +126,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print("\n".join(lines))
     out = {"args": vars(args), "results": results}
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(out, f, indent=1)
+        write_json(args.json, out)
     return out
 
 
