@@ -89,13 +89,9 @@ class Learner:
         self.policy_opt = _adam(self.policy.parameters(), config.policy_lr)
         self.critic_opt = _adam(self.critic.parameters(), config.critic_lr)
         self.dual_opt = _adam(self.duals.parameters(), config.dual_lr)
-        self.gammas = torch.tensor([c.gamma for c in config.channels], dtype=torch.float32)
-        self.alphas = torch.tensor([c.alpha for c in config.channels], dtype=torch.float32)
         self.priors = list(priors)
-        self.prior_weights = (
-            normalised_prior_weights(len(self.priors), config.prior_weights) if self.priors
-            else None
-        )
+        self.prior_weights = None
+        self.set_hyperparameters(config)  # alphas, gammas, prior weights
         self.num_steps = 0
 
     def set_hyperparameters(self, config: MPOConfig) -> None:

@@ -85,25 +85,6 @@ def compare_tracking(snippets: list[Clip], cfg: Stage1Config, experts_dir: str |
     return rows
 
 
-def free_run(env, policy, max_steps: int, start_clip: int = 0) -> tuple[int, float]:
-    """Steps upright and distance (m) travelled while upright from a clip's first pose."""
-    env.reset(options={"clip": start_clip, "start_step": 0})
-    if hasattr(policy, "reset"):
-        policy.reset()
-    scene = env.scene
-    start = scene.data.xpos[env.kin.root_body, :2].copy()
-    down = upright_height(env.walker_version)
-    steps = 0
-    for _ in range(max_steps):
-        if not env.apply(policy(env.proprioception())):
-            break
-        if scene.data.xpos[env.kin.root_body, 2] < down:
-            break
-        steps += 1
-    distance = float(np.linalg.norm(scene.data.xpos[env.kin.root_body, :2] - start))
-    return steps, distance
-
-
 def random_latent_policy(decoder: NPMPDecoder, rng: np.random.Generator):
     alpha = float(decoder.metadata["ar_alpha"])
     state = {"z": rng.standard_normal(decoder.latent_size)}
